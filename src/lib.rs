@@ -1,0 +1,8 @@
+//! grasplab: a physics-simulated grasping testbed.
+//!
+//! The pipeline and where each stage lives are described in `ARCHITECTURE.md`.
+//! Units are SI inside the library (metres, kilograms, newtons, seconds,
+//! radians); millimetres, degrees and pixels appear only at the edges that
+//! speak them (scene files, printed tables, images).
+
+pub mod geometry;
