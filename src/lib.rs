@@ -6,3 +6,8 @@
 //! speak them (scene files, printed tables, images).
 
 pub mod geometry;
+pub mod hand;
+pub mod model;
+pub mod report;
+pub mod trial;
+pub mod world;

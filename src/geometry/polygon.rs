@@ -401,7 +401,10 @@ mod tests {
         assert!((poly.area_m2() - 1.0).abs() < 1e-12);
         assert!((poly.centroid() - p(0.5, 0.5)).norm() < 1e-12);
         // Inward normal of the bottom edge points up.
-        let e = poly.edges().find(|e| e.start.y == 0.0 && e.end.y == 0.0).unwrap();
+        let e = poly
+            .edges()
+            .find(|e| e.start.y == 0.0 && e.end.y == 0.0)
+            .unwrap();
         assert!(e.inward_normal.y > 0.99);
     }
 

@@ -1,0 +1,342 @@
+//! Planar serial-chain kinematics of one finger: forward kinematics, Jacobian, and
+//! inverse kinematics that places the fingertip centre at a target with an approach direction.
+
+use nalgebra::{Point2, Vector2};
+use thiserror::Error;
+
+use crate::model::{FingerModel, MAX_JOINTS, Pose2};
+
+/// Joint angles of one finger (the first `n` entries are used), radians.
+pub type JointAngles = [f64; MAX_JOINTS];
+
+/// Why a fingertip target cannot be reached.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum IkError {
+    /// The wrist point is farther than the proximal links can reach, or too close.
+    #[error(
+        "target out of reach: wrist {distance_mm:.1} mm from the base, reachable {min_mm:.1}..{max_mm:.1} mm"
+    )]
+    OutOfReach {
+        /// Base-to-wrist distance of the best candidate, mm.
+        distance_mm: f64,
+        /// Smallest reachable distance, mm.
+        min_mm: f64,
+        /// Largest reachable distance, mm.
+        max_mm: f64,
+    },
+    /// Reachable in position, but every solution violates a joint limit.
+    #[error("every solution violates joint limits (closest: joint {joint} by {excess_deg:.1}°)")]
+    JointLimits {
+        /// 1-based joint index of the smallest violation found.
+        joint: usize,
+        /// How far past its limit it was, degrees.
+        excess_deg: f64,
+    },
+}
+
+/// A finger placed in the world: its model plus the world pose of its base frame.
+#[derive(Debug, Clone)]
+pub struct FingerChain {
+    /// Link lengths, metres (first `n`).
+    pub lengths_m: [f64; MAX_JOINTS],
+    /// Joint limits, radians (first `n`).
+    pub limits_rad: [[f64; 2]; MAX_JOINTS],
+    /// Number of joints.
+    pub n: usize,
+    /// Base position in the world, metres.
+    pub base_in_world: Point2<f64>,
+    /// Direction of link 1 at zero joint angle in the world, radians.
+    pub base_angle_rad: f64,
+    /// How far the distal link may tilt away from the approach direction, radians.
+    pub max_deviation_rad: f64,
+}
+
+/// The solution of an inverse-kinematics query.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkSolution {
+    /// Joint angles, radians.
+    pub angles: JointAngles,
+    /// World direction of the distal link(s), radians.
+    pub distal_angle_rad: f64,
+}
+
+/// Wraps an angle to (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let mut a = a % std::f64::consts::TAU;
+    if a > std::f64::consts::PI {
+        a -= std::f64::consts::TAU;
+    } else if a <= -std::f64::consts::PI {
+        a += std::f64::consts::TAU;
+    }
+    a
+}
+
+impl FingerChain {
+    /// Places a finger model in the world through the palm pose.
+    pub fn new(finger: &FingerModel, palm_pose: &Pose2, max_deviation_rad: f64) -> Self {
+        let mut lengths_m = [0.0; MAX_JOINTS];
+        let mut limits_rad = [[0.0; 2]; MAX_JOINTS];
+        for (i, l) in finger.links.iter().enumerate() {
+            lengths_m[i] = l.length_m;
+            limits_rad[i] = l.limits_rad;
+        }
+        Self {
+            lengths_m,
+            limits_rad,
+            n: finger.links.len(),
+            base_in_world: palm_pose.transform_point(finger.base_in_palm),
+            base_angle_rad: palm_pose.angle_rad + finger.base_angle_rad,
+            max_deviation_rad,
+        }
+    }
+
+    /// World positions of the joints and the fingertip centre: `points[0]` is the base,
+    /// `points[n]` the fingertip centre. Also returns the absolute link angles.
+    pub fn forward(&self, q: &JointAngles) -> ([Point2<f64>; MAX_JOINTS + 1], [f64; MAX_JOINTS]) {
+        let mut pts = [self.base_in_world; MAX_JOINTS + 1];
+        let mut abs = [0.0; MAX_JOINTS];
+        let mut phi = self.base_angle_rad;
+        for i in 0..self.n {
+            phi += q[i];
+            abs[i] = phi;
+            pts[i + 1] = pts[i] + self.lengths_m[i] * Vector2::new(phi.cos(), phi.sin());
+        }
+        (pts, abs)
+    }
+
+    /// Fingertip centre in the world.
+    pub fn tip(&self, q: &JointAngles) -> Point2<f64> {
+        self.forward(q).0[self.n]
+    }
+
+    /// Jacobian of the fingertip centre w.r.t. the joint angles: column j is ∂tip/∂q_j.
+    pub fn jacobian(&self, q: &JointAngles) -> [Vector2<f64>; MAX_JOINTS] {
+        let (pts, _) = self.forward(q);
+        let tip = pts[self.n];
+        let mut cols = [Vector2::zeros(); MAX_JOINTS];
+        for (j, col) in cols.iter_mut().enumerate().take(self.n) {
+            let r = tip - pts[j];
+            *col = Vector2::new(-r.y, r.x);
+        }
+        cols
+    }
+
+    /// Joint torques that make the fingertip push with `force` (world, newtons): τ = Jᵀ f.
+    pub fn torques_for_force(&self, q: &JointAngles, force: Vector2<f64>) -> JointAngles {
+        let jac = self.jacobian(q);
+        let mut tau = [0.0; MAX_JOINTS];
+        for j in 0..self.n {
+            tau[j] = jac[j].dot(&force);
+        }
+        tau
+    }
+
+    fn within_limits(&self, q: &JointAngles) -> Result<(), (usize, f64)> {
+        let mut worst: Option<(usize, f64)> = None;
+        for i in 0..self.n {
+            let [lo, hi] = self.limits_rad[i];
+            let excess = (lo - q[i]).max(q[i] - hi);
+            if excess > 0.0 && worst.is_none_or(|(_, e)| excess < e) {
+                worst = Some((i, excess));
+            }
+        }
+        match worst {
+            None => Ok(()),
+            Some(w) => Err(w),
+        }
+    }
+
+    /// Both elbow solutions with the distal links at world angle `psi`.
+    fn solve_fixed_distal(&self, tip: Point2<f64>, psi: f64) -> Result<[JointAngles; 2], f64> {
+        let dir = Vector2::new(psi.cos(), psi.sin());
+        let distal: f64 = self.lengths_m[2..self.n].iter().sum();
+        let wrist = tip - distal * dir;
+        let (l1, l2) = (self.lengths_m[0], self.lengths_m[1]);
+        let d = wrist - self.base_in_world;
+        let r2 = d.norm_squared();
+        let r = r2.sqrt();
+        let cos_e = (r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+        if !(-1.0..=1.0).contains(&cos_e) {
+            return Err(r);
+        }
+        let mut out = [[0.0; MAX_JOINTS]; 2];
+        for (k, sign) in [1.0, -1.0].into_iter().enumerate() {
+            let e = sign * cos_e.acos();
+            let a1 = d.y.atan2(d.x) - (l2 * e.sin()).atan2(l1 + l2 * e.cos());
+            let q = &mut out[k];
+            q[0] = wrap_angle(a1 - self.base_angle_rad);
+            q[1] = wrap_angle(e);
+            let mut prev = a1 + e;
+            for qi in q.iter_mut().take(self.n).skip(2) {
+                *qi = wrap_angle(psi - prev);
+                prev = psi;
+            }
+        }
+        Ok(out)
+    }
+
+    /// Inverse kinematics: joint angles that put the fingertip centre at `tip` with the
+    /// distal link pointing along `approach` (world, need not be unit), within the chain's
+    /// allowed deviation. Among valid solutions the one closest to `reference` wins
+    /// (continuity along a path); with no reference the smallest deviation wins.
+    ///
+    /// A two-joint finger has no freedom for the approach direction: its distal angle is
+    /// whatever reaches the target, and the deviation bound applies to it.
+    pub fn inverse(
+        &self,
+        tip: Point2<f64>,
+        approach: Vector2<f64>,
+        reference: Option<&JointAngles>,
+    ) -> Result<IkSolution, IkError> {
+        let psi0 = approach.y.atan2(approach.x);
+        let reach_max = self.lengths_m[0] + self.lengths_m[1];
+        let reach_min = (self.lengths_m[0] - self.lengths_m[1]).abs();
+        let mut best: Option<(f64, IkSolution)> = None;
+        let mut closest_limit: Option<(usize, f64)> = None;
+        let mut best_r = f64::NAN;
+        let check = |q: &JointAngles,
+                     psi: f64,
+                     dev: f64,
+                     best: &mut Option<(f64, IkSolution)>,
+                     closest: &mut Option<(usize, f64)>| {
+            match self.within_limits(q) {
+                Ok(()) => {
+                    let cost = match reference {
+                        Some(r) => (0..self.n).map(|i| wrap_angle(q[i] - r[i]).powi(2)).sum(),
+                        None => dev.abs(),
+                    };
+                    if best.is_none_or(|(c, _)| cost < c) {
+                        *best = Some((
+                            cost,
+                            IkSolution {
+                                angles: *q,
+                                distal_angle_rad: psi,
+                            },
+                        ));
+                    }
+                }
+                Err((j, e)) => {
+                    if closest.is_none_or(|(_, ce)| e < ce) {
+                        *closest = Some((j, e));
+                    }
+                }
+            }
+        };
+        if self.n == 2 {
+            if let Ok(sols) = self.solve_fixed_distal(tip, 0.0) {
+                for q in sols {
+                    let (_, abs) = self.forward(&q);
+                    let dev = wrap_angle(abs[1] - psi0);
+                    if dev.abs() <= self.max_deviation_rad {
+                        check(&q, abs[1], dev, &mut best, &mut closest_limit);
+                    }
+                }
+            } else {
+                best_r = (tip - self.base_in_world).norm();
+            }
+        } else {
+            // Scan the distal angle outwards from the approach direction in 1° steps:
+            // exact per sample, and fine enough for contact placement.
+            let step = 1f64.to_radians();
+            let count = (self.max_deviation_rad / step).floor() as i32;
+            for k in 0..=(2 * count) {
+                let dev = if k % 2 == 1 {
+                    (k / 2 + 1) as f64
+                } else {
+                    -(k / 2) as f64
+                } * step;
+                let psi = psi0 + dev;
+                match self.solve_fixed_distal(tip, psi) {
+                    Ok(sols) => {
+                        for q in sols {
+                            check(&q, psi, dev, &mut best, &mut closest_limit);
+                        }
+                    }
+                    Err(r) => {
+                        let miss = |r: f64| (r - reach_max).max(reach_min - r);
+                        if best_r.is_nan() || miss(r) < miss(best_r) {
+                            best_r = r;
+                        }
+                    }
+                }
+                // Without a reference the first (smallest-deviation) solution is final.
+                if reference.is_none() && best.is_some() {
+                    break;
+                }
+            }
+        }
+        if let Some((_, sol)) = best {
+            return Ok(sol);
+        }
+        if let Some((j, e)) = closest_limit {
+            return Err(IkError::JointLimits {
+                joint: j + 1,
+                excess_deg: e.to_degrees(),
+            });
+        }
+        Err(IkError::OutOfReach {
+            distance_mm: best_r * 1e3,
+            min_mm: reach_min * 1e3,
+            max_mm: reach_max * 1e3,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::LinkModel;
+
+    fn finger() -> FingerChain {
+        let link = |l: f64| LinkModel {
+            length_m: l,
+            mass_kg: 0.01,
+            limits_rad: [-2.6, 2.6],
+        };
+        let f = FingerModel {
+            name: "f".into(),
+            base_in_palm: Point2::new(0.0, 0.06),
+            base_angle_rad: -std::f64::consts::FRAC_PI_2,
+            links: vec![link(0.038), link(0.032), link(0.022)],
+        };
+        FingerChain::new(&f, &Pose2::identity(), 50f64.to_radians())
+    }
+
+    #[test]
+    fn inverse_then_forward_reaches_the_target_with_the_approach_direction() {
+        let f = finger();
+        for (x, y, ax, ay) in [
+            (0.0, 0.0, 0.0, -1.0),
+            (0.02, 0.01, 0.3, -1.0),
+            (-0.015, -0.01, -0.2, -1.0),
+        ] {
+            let target = Point2::new(x, y);
+            let sol = f.inverse(target, Vector2::new(ax, ay), None).unwrap();
+            let tip = f.tip(&sol.angles);
+            assert!((tip - target).norm() < 1e-9, "{tip} vs {target}");
+            let (_, abs) = f.forward(&sol.angles);
+            let want = (ay as f64).atan2(ax);
+            assert!(wrap_angle(abs[2] - want).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn far_targets_are_out_of_reach() {
+        let f = finger();
+        let err = f.inverse(Point2::new(0.0, -0.2), Vector2::new(0.0, -1.0), None);
+        assert!(matches!(err, Err(IkError::OutOfReach { .. })), "{err:?}");
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let f = finger();
+        let q = [0.3, -0.5, 0.7, 0.0];
+        let jac = f.jacobian(&q);
+        for j in 0..3 {
+            let mut qp = q;
+            qp[j] += 1e-6;
+            let fd = (f.tip(&qp) - f.tip(&q)) / 1e-6;
+            assert!((fd - jac[j]).norm() < 1e-6);
+        }
+    }
+}

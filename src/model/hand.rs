@@ -1,0 +1,311 @@
+//! Hand assets: a palm above the table carrying three planar serial fingers.
+//!
+//! ```toml
+//! name = "planar three-finger hand"
+//! fingertip_radius_mm = 5
+//! joint_model = "impulse"            # or "multibody"
+//! link_mass_kg_per_m = 0.5
+//! fingertip_mass_kg = 0.005
+//! max_approach_deviation_deg = 50
+//!
+//! [motor]
+//! stiffness_nm_per_rad = 6.0         # position-servo gain of every joint
+//! damping_nms_per_rad = 0.06
+//! max_torque_nm = 2.0
+//!
+//! [[fingers]]
+//! name = "f1"
+//! base_mm = [0, 62]                  # joint 1 position in the palm frame
+//! base_angle_deg = -90               # direction of link 1 at zero joint angle
+//! links_mm = [38, 32, 22]
+//! limits_deg = [[-120, 120], [-150, 150], [-150, 150]]
+//! ```
+//! The links live above the table plane and do not collide with anything; only the
+//! fingertip disks (radius f_r, at the end of the last link) reach into the plane and
+//! touch the object and each other.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Point2, Vector2};
+use serde::Deserialize;
+
+use super::check::Check;
+use super::{ModelError, error};
+
+/// How the finger chains are simulated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JointModel {
+    /// rapier impulse joints between free rigid bodies (the default: measured faster and stable).
+    Impulse,
+    /// rapier reduced-coordinate multibody joints.
+    Multibody,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HandAssetFile {
+    name: String,
+    fingertip_radius_mm: f64,
+    #[serde(default = "default_joint_model")]
+    joint_model: JointModel,
+    #[serde(default = "default_link_mass")]
+    link_mass_kg_per_m: f64,
+    #[serde(default = "default_tip_mass")]
+    fingertip_mass_kg: f64,
+    #[serde(default = "default_deviation")]
+    max_approach_deviation_deg: f64,
+    motor: MotorFile,
+    #[serde(default)]
+    fingers: Vec<FingerFile>,
+}
+
+fn default_joint_model() -> JointModel {
+    JointModel::Impulse
+}
+fn default_link_mass() -> f64 {
+    0.5
+}
+fn default_tip_mass() -> f64 {
+    0.005
+}
+fn default_deviation() -> f64 {
+    50.0
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MotorFile {
+    stiffness_nm_per_rad: f64,
+    damping_nms_per_rad: f64,
+    max_torque_nm: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FingerFile {
+    name: String,
+    base_mm: [f64; 2],
+    base_angle_deg: f64,
+    links_mm: Vec<f64>,
+    limits_deg: Vec<[f64; 2]>,
+}
+
+/// Position servo of one joint: τ = k (θ* − θ) − c θ̇, clamped to ±τ_max.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct MotorModel {
+    /// Stiffness k in N·m/rad.
+    pub stiffness_nm_per_rad: f64,
+    /// Damping c in N·m·s/rad.
+    pub damping_nms_per_rad: f64,
+    /// Torque limit τ_max in N·m.
+    pub max_torque_nm: f64,
+}
+
+/// One link of a finger and the joint at its proximal end.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LinkModel {
+    /// Joint-to-joint length in metres.
+    pub length_m: f64,
+    /// Mass in kilograms.
+    pub mass_kg: f64,
+    /// Lower and upper limit of the proximal joint, radians.
+    pub limits_rad: [f64; 2],
+}
+
+/// A planar serial finger.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FingerModel {
+    /// Name, for reports (f1, f2, f3).
+    pub name: String,
+    /// Position of the first joint in the palm frame, metres.
+    pub base_in_palm: Point2<f64>,
+    /// Direction of the first link at zero joint angle, in the palm frame, radians.
+    pub base_angle_rad: f64,
+    /// Links from proximal to distal; the fingertip disk is centred at the end of the last.
+    pub links: Vec<LinkModel>,
+}
+
+impl FingerModel {
+    /// Sum of link lengths: the largest base-to-fingertip-centre distance.
+    pub fn reach_m(&self) -> f64 {
+        self.links.iter().map(|l| l.length_m).sum()
+    }
+
+    /// Number of joints (one per link).
+    pub fn joint_count(&self) -> usize {
+        self.links.len()
+    }
+}
+
+/// A validated hand asset.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct HandModel {
+    /// Name, for reports.
+    pub name: String,
+    /// The asset file.
+    pub path: PathBuf,
+    /// Fingertip disk radius f_r, metres.
+    pub fingertip_radius_m: f64,
+    /// How the chains are simulated.
+    pub joint_model: JointModel,
+    /// Mass of the fingertip body in kilograms (added to the last link).
+    pub fingertip_mass_kg: f64,
+    /// How far the last link may tilt away from the approach direction, radians.
+    pub max_approach_deviation_rad: f64,
+    /// Joint servo parameters (the same for every joint).
+    pub motor: MotorModel,
+    /// Exactly three fingers, f1..f3.
+    pub fingers: Vec<FingerModel>,
+}
+
+/// The number of fingers the testbed's planner and matcher are built for.
+pub const FINGER_COUNT: usize = 3;
+
+/// The most joints a finger may have (joint vectors are fixed-size arrays, so the
+/// control loop does not allocate).
+pub const MAX_JOINTS: usize = 4;
+
+impl HandModel {
+    /// Loads and validates a hand asset file.
+    pub fn load(path: &Path) -> Result<Self, ModelError> {
+        let text = error::read_file(path)?;
+        Self::parse(path, &text)
+    }
+
+    /// Parses a hand asset from text; `path` names it in errors.
+    pub fn parse(path: &Path, text: &str) -> Result<Self, ModelError> {
+        let f: HandAssetFile = error::parse_toml(path, text)?;
+        let c = Check::new(path, "");
+        let fingertip_radius_m = c.positive("fingertip_radius_mm", f.fingertip_radius_mm)? * 1e-3;
+        let link_mass = c.positive("link_mass_kg_per_m", f.link_mass_kg_per_m)?;
+        let fingertip_mass_kg = c.positive("fingertip_mass_kg", f.fingertip_mass_kg)?;
+        let dev = c.range(
+            "max_approach_deviation_deg",
+            f.max_approach_deviation_deg,
+            0.0,
+            90.0,
+        )?;
+        let m = Check::new(path, "motor");
+        let motor = MotorModel {
+            stiffness_nm_per_rad: m
+                .positive("stiffness_nm_per_rad", f.motor.stiffness_nm_per_rad)?,
+            damping_nms_per_rad: m
+                .non_negative("damping_nms_per_rad", f.motor.damping_nms_per_rad)?,
+            max_torque_nm: m.positive("max_torque_nm", f.motor.max_torque_nm)?,
+        };
+        if f.fingers.len() != FINGER_COUNT {
+            return Err(c.err(
+                "fingers",
+                format!(
+                    "the hand needs exactly {FINGER_COUNT} fingers ([[fingers]] tables), found {}",
+                    f.fingers.len()
+                ),
+            ));
+        }
+        let mut fingers = Vec::with_capacity(FINGER_COUNT);
+        for (i, ff) in f.fingers.iter().enumerate() {
+            let fc = Check::new(path, &format!("fingers[{i}]"));
+            let base = fc.finite2("base_mm", ff.base_mm)?;
+            let base_angle = fc.finite("base_angle_deg", ff.base_angle_deg)?;
+            if !(2..=MAX_JOINTS).contains(&ff.links_mm.len()) {
+                return Err(fc.err(
+                    "links_mm",
+                    format!(
+                        "a finger needs 2 to {MAX_JOINTS} links (revolute joints), found {}",
+                        ff.links_mm.len()
+                    ),
+                ));
+            }
+            if ff.limits_deg.len() != ff.links_mm.len() {
+                return Err(fc.err(
+                    "limits_deg",
+                    format!(
+                        "needs one [lower, upper] pair per link: {} links, {} pairs",
+                        ff.links_mm.len(),
+                        ff.limits_deg.len()
+                    ),
+                ));
+            }
+            let mut links = Vec::with_capacity(ff.links_mm.len());
+            for (j, (&len, lim)) in ff.links_mm.iter().zip(&ff.limits_deg).enumerate() {
+                let len = fc.positive(&format!("links_mm[{j}]"), len)? * 1e-3;
+                let key = format!("limits_deg[{j}]");
+                let lim = fc.finite2(&key, *lim)?;
+                if !(lim[0] < lim[1] && lim[0] >= -180.0 && lim[1] <= 180.0) {
+                    return Err(fc.err(
+                        &key,
+                        format!("needs lower < upper within [-180, 180] degrees, got {lim:?}"),
+                    ));
+                }
+                links.push(LinkModel {
+                    length_m: len,
+                    mass_kg: link_mass * len,
+                    limits_rad: [lim[0].to_radians(), lim[1].to_radians()],
+                });
+            }
+            if ff.name.trim().is_empty() {
+                return Err(fc.err("name", "must not be empty"));
+            }
+            fingers.push(FingerModel {
+                name: ff.name.clone(),
+                base_in_palm: Point2::new(base[0] * 1e-3, base[1] * 1e-3),
+                base_angle_rad: base_angle.to_radians(),
+                links,
+            });
+        }
+        Ok(Self {
+            name: f.name,
+            path: path.to_path_buf(),
+            fingertip_radius_m,
+            joint_model: f.joint_model,
+            fingertip_mass_kg,
+            max_approach_deviation_rad: dev.to_radians(),
+            motor,
+            fingers,
+        })
+    }
+}
+
+/// A planar rigid pose: rotation by `angle_rad`, then translation.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Pose2 {
+    /// Translation in metres.
+    pub translation: Vector2<f64>,
+    /// Rotation in radians.
+    pub angle_rad: f64,
+}
+
+impl Pose2 {
+    /// A pose from a translation and an angle.
+    pub fn new(translation: Vector2<f64>, angle_rad: f64) -> Self {
+        Self {
+            translation,
+            angle_rad,
+        }
+    }
+
+    /// The identity pose.
+    pub fn identity() -> Self {
+        Self::new(Vector2::zeros(), 0.0)
+    }
+
+    /// Maps a point from the local frame into the parent frame.
+    pub fn transform_point(&self, p: Point2<f64>) -> Point2<f64> {
+        let (s, c) = self.angle_rad.sin_cos();
+        Point2::new(c * p.x - s * p.y, s * p.x + c * p.y) + self.translation
+    }
+
+    /// Rotates a vector from the local frame into the parent frame.
+    pub fn transform_vector(&self, v: Vector2<f64>) -> Vector2<f64> {
+        let (s, c) = self.angle_rad.sin_cos();
+        Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+    }
+
+    /// Maps a point from the parent frame into the local frame.
+    pub fn inverse_transform_point(&self, p: Point2<f64>) -> Point2<f64> {
+        let d = p - self.translation;
+        let (s, c) = self.angle_rad.sin_cos();
+        Point2::new(c * d.x + s * d.y, -s * d.x + c * d.y)
+    }
+}

@@ -1,0 +1,16 @@
+//! The static, validated description of a trial: scene, object, hand, protocol.
+//!
+//! Built once from files; stages read it and never change it (the MuJoCo model/data split).
+
+mod check;
+mod error;
+mod hand;
+mod object;
+mod scene;
+
+pub use error::ModelError;
+pub use hand::{
+    FINGER_COUNT, FingerModel, HandModel, JointModel, LinkModel, MAX_JOINTS, MotorModel, Pose2,
+};
+pub use object::ObjectAsset;
+pub use scene::{ContactSpec, GraspSpec, HandPlacement, Model, ObjectModel, TrialParams};

@@ -1,0 +1,67 @@
+//! Object assets: planar polygons given as vertex lists in millimetres.
+//!
+//! ```toml
+//! name = "box"
+//! vertices_mm = [[-25, -20], [25, -20], [25, 20], [-25, 20]]
+//! ```
+//! Vertices may be given in either orientation; they are stored counter-clockwise.
+//! The asset frame is the object's body frame.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Point2;
+use serde::Deserialize;
+
+use super::{ModelError, error};
+use crate::geometry::Polygon;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectAssetFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    vertices_mm: Vec<[f64; 2]>,
+}
+
+/// A loaded object asset: its polygon in metres in the body frame.
+#[derive(Debug, Clone)]
+pub struct ObjectAsset {
+    /// Short name, for reports.
+    pub name: String,
+    /// Free text from the asset.
+    pub description: String,
+    /// The file it came from.
+    pub path: PathBuf,
+    /// The validated polygon, counter-clockwise, metres, body frame.
+    pub polygon: Polygon,
+}
+
+impl ObjectAsset {
+    /// Loads and validates an object asset file.
+    pub fn load(path: &Path) -> Result<Self, ModelError> {
+        let text = error::read_file(path)?;
+        Self::parse(path, &text)
+    }
+
+    /// Parses an object asset from text; `path` names it in errors.
+    pub fn parse(path: &Path, text: &str) -> Result<Self, ModelError> {
+        let file: ObjectAssetFile = error::parse_toml(path, text)?;
+        let vertices = file
+            .vertices_mm
+            .iter()
+            .map(|v| Point2::new(v[0] * 1e-3, v[1] * 1e-3))
+            .collect();
+        let polygon = Polygon::new(vertices).map_err(|source| ModelError::Polygon {
+            path: path.to_path_buf(),
+            key: "vertices_mm".into(),
+            source,
+        })?;
+        Ok(Self {
+            name: file.name,
+            description: file.description,
+            path: path.to_path_buf(),
+            polygon,
+        })
+    }
+}

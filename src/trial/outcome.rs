@@ -1,0 +1,140 @@
+//! The outcome taxonomy of a grasp trial and the figures reported with it.
+
+use serde::Serialize;
+
+/// Why a trial ended the way it did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Cause {
+    /// The object stayed within tolerance through the whole disturbance protocol.
+    Held,
+    /// The object drifted beyond tolerance but stayed between the fingers.
+    Slipped,
+    /// The object left the hand (drifted past the drop distance, or fewer than two
+    /// fingertips still touch it).
+    Dropped,
+    /// A fingertip travelled past the expected contact without touching.
+    ApproachFailed,
+    /// A contact, or the approach path to it, is outside a finger's workspace.
+    Unreachable,
+    /// The simulation produced NaN or a blow-up (a body faster than the configured limit).
+    PhysicsError,
+}
+
+impl Cause {
+    /// Whether this cause means the grasp held.
+    pub fn is_held(self) -> bool {
+        self == Cause::Held
+    }
+
+    /// The snake_case name used in result files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Cause::Held => "held",
+            Cause::Slipped => "slipped",
+            Cause::Dropped => "dropped",
+            Cause::ApproachFailed => "approach_failed",
+            Cause::Unreachable => "unreachable",
+            Cause::PhysicsError => "physics_error",
+        }
+    }
+}
+
+/// What kind of disturbance a protocol entry applies.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Disturbance {
+    /// A force at the object's centre of mass, direction in the palm frame.
+    Force {
+        /// Direction in the palm frame, degrees.
+        direction_deg: f64,
+    },
+    /// A torque about the object's centre of mass; +1 counter-clockwise.
+    Torque {
+        /// +1.0 or −1.0.
+        sign: f64,
+    },
+}
+
+/// How one disturbance of the protocol went.
+#[derive(Debug, Clone, Serialize)]
+pub struct DisturbanceResult {
+    /// What was applied.
+    pub disturbance: Disturbance,
+    /// The configured peak magnitude (N or N·m).
+    pub target: f64,
+    /// The largest magnitude reached while the object was within tolerance (N or N·m).
+    pub held_magnitude: f64,
+    /// Whether the whole ramp, hold and relaxation stayed within tolerance.
+    pub held: bool,
+    /// Largest translation drift during this entry, mm.
+    pub peak_drift_mm: f64,
+    /// Largest rotation drift during this entry, degrees.
+    pub peak_drift_deg: f64,
+}
+
+/// The approach of one finger.
+#[derive(Debug, Clone, Serialize)]
+pub struct ApproachResult {
+    /// Whether the fingertip touched the object.
+    pub touched: bool,
+    /// Commanded travel from the preshape until touch, mm.
+    pub travel_mm: f64,
+    /// Simulated time of touch, seconds from the start.
+    pub touch_time_s: Option<f64>,
+}
+
+/// Everything a hold-test trial measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct HoldReport {
+    /// Whether the grasp held.
+    pub held: bool,
+    /// The cause of the outcome.
+    pub cause: Cause,
+    /// One line saying what happened, for people.
+    pub detail: String,
+    /// Per-finger approach.
+    pub approach: Vec<ApproachResult>,
+    /// Commanded squeeze force per finger, N.
+    pub squeeze_force_n: Vec<f64>,
+    /// Measured normal contact force per finger at the lift, N.
+    pub contact_force_n: Vec<f64>,
+    /// Measured normal contact force per finger at the end of the trial, N.
+    pub final_contact_force_n: Vec<f64>,
+    /// Largest translation drift of the object relative to the palm after the lift, mm.
+    pub max_drift_mm: f64,
+    /// Largest rotation drift after the lift, degrees.
+    pub max_drift_deg: f64,
+    /// Drift at the end of the trial, mm.
+    pub final_drift_mm: f64,
+    /// Rotation drift at the end, degrees.
+    pub final_drift_deg: f64,
+    /// The disturbance protocol, in order (entries after a failure are absent).
+    pub disturbances: Vec<DisturbanceResult>,
+    /// Simulated time, seconds.
+    pub sim_time_s: f64,
+    /// Physics steps taken.
+    pub steps: u64,
+}
+
+impl HoldReport {
+    /// A report for a trial that ended before any physics ran.
+    pub(crate) fn early(cause: Cause, detail: String) -> Self {
+        Self {
+            held: false,
+            cause,
+            detail,
+            approach: Vec::new(),
+            squeeze_force_n: Vec::new(),
+            contact_force_n: Vec::new(),
+            final_contact_force_n: Vec::new(),
+            max_drift_mm: 0.0,
+            max_drift_deg: 0.0,
+            final_drift_mm: 0.0,
+            final_drift_deg: 0.0,
+            disturbances: Vec::new(),
+            sim_time_s: 0.0,
+            steps: 0,
+        }
+    }
+}

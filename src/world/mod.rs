@@ -1,0 +1,442 @@
+//! The rapier2d world built from a [`Model`]: object, palm, finger chains, fingertips.
+//!
+//! The plane is a table seen from above: gravity is zero in the plane, the table's
+//! support before the lift is velocity damping on the object, and the palm sits above
+//! the plane (no collider). Finger links are above the table too (mass, no collider);
+//! only the fingertip disks reach into the plane and touch the object and each other.
+//!
+//! rapier 0.36 speaks glam `f32`; everything here converts at the boundary so the rest
+//! of the crate works in `f64` nalgebra types.
+
+use nalgebra::{Point2, Vector2};
+use rapier2d::prelude::*;
+use thiserror::Error;
+
+use crate::hand::{FingerChain, JointAngles};
+use crate::model::{FINGER_COUNT, JointModel, MAX_JOINTS, Model, Pose2};
+
+/// Collision group of the object.
+const OBJECT_GROUP: Group = Group::GROUP_1;
+/// Collision group of the fingertips.
+const TIP_GROUP: Group = Group::GROUP_2;
+
+/// Why a world could not be built.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum WorldError {
+    /// parry could not build a convex piece of the object (degenerate after decomposition).
+    #[error("object convex piece {0} is degenerate")]
+    DegeneratePiece(usize),
+    /// rapier refused a multibody joint (it would close a loop).
+    #[error("finger {finger}: rapier refused multibody joint {joint}")]
+    MultibodyRefused {
+        /// 0-based finger.
+        finger: usize,
+        /// 0-based joint.
+        joint: usize,
+    },
+}
+
+/// A joint handle of either joint model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum JointRef {
+    /// An impulse joint.
+    Impulse(ImpulseJointHandle),
+    /// A multibody joint.
+    Multibody(MultibodyJointHandle),
+}
+
+/// The rapier handles of one finger.
+#[derive(Debug, Clone)]
+pub struct FingerBodies {
+    /// Link bodies, proximal to distal.
+    pub links: Vec<RigidBodyHandle>,
+    /// Joints, proximal to distal (joint k drives link k).
+    pub joints: Vec<JointRef>,
+    /// The fingertip disk collider (on the last link).
+    pub tip_collider: ColliderHandle,
+}
+
+/// What one fingertip feels from the object after the last step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TipContact {
+    /// Whether the solver applied any contact impulse this step.
+    pub touching: bool,
+    /// Total normal force magnitude, newtons.
+    pub normal_force_n: f64,
+    /// Total force the fingertip exerts on the object (normal + friction), world, newtons.
+    pub force_on_object_n: Vector2<f64>,
+    /// Impulse-weighted mean contact point, world, metres (`None` without contact).
+    pub point_in_world: Option<Point2<f64>>,
+    /// Mean contact normal pointing into the object, world (zero without contact).
+    pub normal_into_object: Vector2<f64>,
+}
+
+/// The simulated state of one trial (the MuJoCo "data").
+pub struct World {
+    /// rapier's sets and pipelines.
+    pub physics: PhysicsWorld,
+    /// The object's body.
+    pub object_body: RigidBodyHandle,
+    /// The object's collider (compound when the polygon is not convex).
+    pub object_collider: ColliderHandle,
+    /// The palm (kinematic, above the plane).
+    pub palm: RigidBodyHandle,
+    /// The fingers' handles.
+    pub fingers: Vec<FingerBodies>,
+    /// The fingers' kinematic chains in the world.
+    pub chains: Vec<FingerChain>,
+    /// Simulated time since the world was built, seconds.
+    pub time_s: f64,
+    /// Steps taken.
+    pub steps: u64,
+    motor_stiffness: f32,
+    motor_damping: f32,
+}
+
+pub(crate) fn v2(v: Vector2<f64>) -> Vector {
+    Vector::new(v.x as f32, v.y as f32)
+}
+pub(crate) fn p2(v: Point2<f64>) -> Vector {
+    Vector::new(v.x as f32, v.y as f32)
+}
+pub(crate) fn from_v(v: Vector) -> Vector2<f64> {
+    Vector2::new(v.x as f64, v.y as f64)
+}
+
+impl World {
+    /// Builds the world with every finger at the joint angles `initial[i]` (the preshape).
+    pub fn build(model: &Model, initial: &[JointAngles; FINGER_COUNT]) -> Result<Self, WorldError> {
+        let t = &model.trial;
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = Vector::ZERO;
+        let ip = &mut physics.integration_parameters;
+        ip.dt = t.dt_s as f32;
+        ip.length_unit = t.length_unit_m as f32;
+        ip.num_solver_iterations = t.solver_iterations;
+        // Near-rigid contacts: rapier's default (30 Hz) lets a servo-driven fingertip sink
+        // into the object instead of loading it, so squeeze forces never build up.
+        ip.contact_softness = SpringCoefficients::new(
+            t.contact_frequency_hz as f32,
+            t.contact_damping_ratio as f32,
+        );
+        // Without friction in the position-correction pass, every squeeze-correction impulse
+        // lets the object creep sideways between the fingertips (measured: 3 mm in 0.2 s
+        // under a 0.5 N load that friction should hold); with it, 0.01 mm.
+        ip.friction_in_bias_pass = true;
+
+        // Object: one collider, convex or a compound of convex pieces (Hertel–Mehlhorn).
+        let poly = &model.object.asset.polygon;
+        let pieces = poly.convex_pieces();
+        let shape = if pieces.len() == 1 {
+            let pts: Vec<Vector> = pieces[0].iter().map(|p| p2(*p)).collect();
+            SharedShape::convex_polyline(pts).ok_or(WorldError::DegeneratePiece(0))?
+        } else {
+            let mut parts = Vec::with_capacity(pieces.len());
+            for (i, piece) in pieces.iter().enumerate() {
+                let pts: Vec<Vector> = piece.iter().map(|p| p2(*p)).collect();
+                let s = SharedShape::convex_polyline(pts).ok_or(WorldError::DegeneratePiece(i))?;
+                parts.push((Pose::IDENTITY, s));
+            }
+            SharedShape::compound(parts)
+        };
+        let op = model.object.pose;
+        let object_rb = RigidBodyBuilder::dynamic()
+            .pose(Pose::new(v2(op.translation), op.angle_rad as f32))
+            .linear_damping(t.support_linear_damping_per_s as f32)
+            .angular_damping(t.support_angular_damping_per_s as f32)
+            .can_sleep(false)
+            .build();
+        let object_body = physics.bodies.insert(object_rb);
+        let area = poly.area_m2() as f32;
+        let object_col = ColliderBuilder::new(shape)
+            .density(model.object.mass_kg as f32 / area)
+            .friction(model.object.friction as f32)
+            .friction_combine_rule(CoefficientCombineRule::Min)
+            .restitution(0.0)
+            .collision_groups(InteractionGroups::new(
+                OBJECT_GROUP,
+                TIP_GROUP,
+                InteractionTestMode::And,
+            ))
+            .build();
+        let object_collider =
+            physics
+                .colliders
+                .insert_with_parent(object_col, object_body, &mut physics.bodies);
+
+        // Palm: kinematic, above the plane, no collider.
+        let pp = model.hand.palm_pose;
+        let palm = physics.bodies.insert(
+            RigidBodyBuilder::kinematic_position_based()
+                .pose(Pose::new(v2(pp.translation), pp.angle_rad as f32))
+                .build(),
+        );
+
+        let hand = &model.hand.model;
+        let motor = hand.motor;
+        let mut chains = Vec::with_capacity(FINGER_COUNT);
+        let mut fingers = Vec::with_capacity(FINGER_COUNT);
+        for (fi, finger) in hand.fingers.iter().enumerate() {
+            let chain = FingerChain::new(finger, &pp, hand.max_approach_deviation_rad);
+            let q = &initial[fi];
+            let (pts, abs) = chain.forward(q);
+            let mut links = Vec::with_capacity(chain.n);
+            let mut joints = Vec::with_capacity(chain.n);
+            let mut parent = palm;
+            let mut tip_collider = None;
+            for (k, link) in finger.links.iter().enumerate() {
+                let len = link.length_m as f32;
+                let is_last = k + 1 == chain.n;
+                let rb = RigidBodyBuilder::dynamic()
+                    .pose(Pose::new(p2(pts[k]), abs[k] as f32))
+                    .additional_mass_properties(MassProperties::new(
+                        Vector::new(0.5 * len, 0.0),
+                        link.mass_kg as f32,
+                        link.mass_kg as f32 * len * len / 12.0,
+                    ))
+                    .can_sleep(false)
+                    .build();
+                let h = physics.bodies.insert(rb);
+                if is_last {
+                    let tip = ColliderBuilder::ball(hand.fingertip_radius_m as f32)
+                        .translation(Vector::new(len, 0.0))
+                        .mass(hand.fingertip_mass_kg as f32)
+                        .friction(model.object.friction as f32)
+                        .friction_combine_rule(CoefficientCombineRule::Min)
+                        .restitution(0.0)
+                        .collision_groups(InteractionGroups::new(
+                            TIP_GROUP,
+                            OBJECT_GROUP | TIP_GROUP,
+                            InteractionTestMode::And,
+                        ))
+                        .build();
+                    tip_collider = Some(physics.colliders.insert_with_parent(
+                        tip,
+                        h,
+                        &mut physics.bodies,
+                    ));
+                }
+                let frame1 = if k == 0 {
+                    Pose::new(p2(finger.base_in_palm), finger.base_angle_rad as f32)
+                } else {
+                    Pose::new(Vector::new(finger.links[k - 1].length_m as f32, 0.0), 0.0)
+                };
+                let mut joint: GenericJoint = RevoluteJointBuilder::new()
+                    .local_anchor2(Vector::ZERO)
+                    .limits([link.limits_rad[0] as f32, link.limits_rad[1] as f32])
+                    .motor_model(MotorModel::ForceBased)
+                    .motor_position(
+                        q[k] as f32,
+                        motor.stiffness_nm_per_rad as f32,
+                        motor.damping_nms_per_rad as f32,
+                    )
+                    .motor_max_force(motor.max_torque_nm as f32)
+                    .contacts_enabled(false)
+                    .build()
+                    .into();
+                joint.set_local_frame1(frame1);
+                let jr = match hand.joint_model {
+                    JointModel::Impulse => {
+                        JointRef::Impulse(physics.impulse_joints.insert(parent, h, joint, true))
+                    }
+                    JointModel::Multibody => JointRef::Multibody(
+                        physics
+                            .multibody_joints
+                            .insert(parent, h, joint, true)
+                            .ok_or(WorldError::MultibodyRefused {
+                                finger: fi,
+                                joint: k,
+                            })?,
+                    ),
+                };
+                links.push(h);
+                joints.push(jr);
+                parent = h;
+            }
+            fingers.push(FingerBodies {
+                links,
+                joints,
+                tip_collider: tip_collider.expect("a finger has at least two links"),
+            });
+            chains.push(chain);
+        }
+        Ok(Self {
+            physics,
+            object_body,
+            object_collider,
+            palm,
+            fingers,
+            chains,
+            time_s: 0.0,
+            steps: 0,
+            motor_stiffness: motor.stiffness_nm_per_rad as f32,
+            motor_damping: motor.damping_nms_per_rad as f32,
+        })
+    }
+
+    /// Advances the simulation by one time step.
+    pub fn step(&mut self) {
+        self.physics.step();
+        self.steps += 1;
+        self.time_s += self.physics.integration_parameters.dt as f64;
+    }
+
+    /// Time step in seconds.
+    pub fn dt_s(&self) -> f64 {
+        self.physics.integration_parameters.dt as f64
+    }
+
+    /// World pose of the object's body frame.
+    pub fn object_pose(&self) -> Pose2 {
+        let p = self.physics.bodies[self.object_body].position();
+        Pose2::new(from_v(p.translation), p.rotation.angle() as f64)
+    }
+
+    /// World pose of the palm.
+    pub fn palm_pose(&self) -> Pose2 {
+        let p = self.physics.bodies[self.palm].position();
+        Pose2::new(from_v(p.translation), p.rotation.angle() as f64)
+    }
+
+    /// The object's centre of mass in the world.
+    pub fn object_com_in_world(&self) -> Point2<f64> {
+        let rb = &self.physics.bodies[self.object_body];
+        let c = rb.center_of_mass();
+        Point2::new(c.x as f64, c.y as f64)
+    }
+
+    /// World position of a fingertip centre, from the simulated bodies.
+    pub fn tip_in_world(&self, finger: usize) -> Point2<f64> {
+        let col = &self.physics.colliders[self.fingers[finger].tip_collider];
+        let t = col.position().translation;
+        Point2::new(t.x as f64, t.y as f64)
+    }
+
+    /// Measured joint angles of a finger (relative rotations of consecutive bodies).
+    pub fn joint_angles(&self, finger: usize) -> JointAngles {
+        let fb = &self.fingers[finger];
+        let chain = &self.chains[finger];
+        let mut q = [0.0; MAX_JOINTS];
+        let mut prev = chain.base_angle_rad;
+        for (k, &h) in fb.links.iter().enumerate() {
+            let a = self.physics.bodies[h].rotation().angle() as f64;
+            q[k] = crate::hand::wrap_angle(a - prev);
+            prev = a;
+        }
+        q
+    }
+
+    /// Sets the position-servo targets of a finger's joints.
+    pub fn set_joint_targets(&mut self, finger: usize, targets: &JointAngles) {
+        let (k, c) = (self.motor_stiffness, self.motor_damping);
+        for (j, jr) in self.fingers[finger].joints.iter().enumerate() {
+            let target = targets[j] as f32;
+            match *jr {
+                JointRef::Impulse(h) => {
+                    // `get_mut` marks the joint modified (losing its warm start): skip it
+                    // when the target is unchanged.
+                    let same = self
+                        .physics
+                        .impulse_joints
+                        .get(h)
+                        .and_then(|j| j.data.motor(JointAxis::AngX))
+                        .is_some_and(|m| m.target_pos == target);
+                    if same {
+                        continue;
+                    }
+                    if let Some(joint) = self.physics.impulse_joints.get_mut(h, true) {
+                        joint.data.set_motor_position(JointAxis::AngX, target, k, c);
+                    }
+                }
+                JointRef::Multibody(h) => {
+                    if let Some((mb, link)) = self.physics.multibody_joints.get_mut(h)
+                        && let Some(l) = mb.link_mut(link)
+                    {
+                        l.joint
+                            .data
+                            .set_motor_position(JointAxis::AngX, target, k, c);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Turns the table support (velocity damping on the object) on or off.
+    pub fn set_support(&mut self, linear_per_s: f64, angular_per_s: f64) {
+        let rb = &mut self.physics.bodies[self.object_body];
+        rb.set_linear_damping(linear_per_s as f32);
+        rb.set_angular_damping(angular_per_s as f32);
+    }
+
+    /// Applies a constant external wrench at the object's centre of mass until changed.
+    pub fn set_disturbance(&mut self, force_n: Vector2<f64>, torque_nm: f64) {
+        let rb = &mut self.physics.bodies[self.object_body];
+        rb.reset_forces(true);
+        rb.reset_torques(true);
+        rb.add_force(v2(force_n), true);
+        rb.add_torque(torque_nm as f32, true);
+    }
+
+    /// The contact a fingertip has with the object after the last step.
+    pub fn tip_contact(&self, finger: usize) -> TipContact {
+        let tip = self.fingers[finger].tip_collider;
+        let Some(pair) = self
+            .physics
+            .narrow_phase
+            .contact_pair(tip, self.object_collider)
+        else {
+            return TipContact::default();
+        };
+        let inv_dt = 1.0 / self.dt_s();
+        // The manifold normal points from collider1 to collider2; flip it so it points
+        // from the fingertip into the object.
+        let sign = if pair.collider1 == tip { 1.0 } else { -1.0 };
+        let c1 = &self.physics.colliders[pair.collider1];
+        let mut normal_force = 0.0;
+        let mut force = Vector2::zeros();
+        let mut weighted_point = Vector2::zeros();
+        let mut weighted_normal = Vector2::zeros();
+        for m in pair.solver_manifolds() {
+            let n = from_v(m.data.normal) * sign;
+            let t = Vector2::new(-n.y, n.x);
+            for pt in &m.points {
+                let fn_ = pt.data.impulse as f64 * inv_dt;
+                let ft = pt.data.tangent_impulse[0] as f64 * inv_dt;
+                if fn_ <= 0.0 {
+                    continue;
+                }
+                normal_force += fn_;
+                // rapier's tangent impulse acts on body 1 along the manifold tangent; the
+                // sign flip of the normal carries over to the tangent.
+                force += n * fn_ + t * ft;
+                let pw = c1.position().transform_point(pt.local_p1);
+                weighted_point += from_v(pw) * fn_;
+                weighted_normal += n * fn_;
+            }
+        }
+        if normal_force <= 0.0 {
+            return TipContact::default();
+        }
+        TipContact {
+            touching: true,
+            normal_force_n: normal_force,
+            force_on_object_n: force,
+            point_in_world: Some(Point2::from(weighted_point / normal_force)),
+            normal_into_object: weighted_normal.normalize(),
+        }
+    }
+
+    /// The largest linear speed of any body, and whether every pose is finite.
+    pub fn health(&self) -> (f64, bool) {
+        let mut max_speed = 0.0f64;
+        let mut finite = true;
+        for (_, rb) in self.physics.bodies.iter() {
+            let p = rb.position();
+            finite &= p.translation.is_finite() && p.rotation.is_finite();
+            let v = rb.linvel();
+            finite &= v.is_finite() && rb.angvel().is_finite();
+            max_speed = max_speed.max(v.length() as f64);
+        }
+        (max_speed, finite)
+    }
+}

@@ -1,0 +1,49 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use grasplab::model::Model;
+
+/// A fresh directory under the system temp dir, unique per test name.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("grasplab-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The crate root (tests run there, but be explicit).
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Parses scene text as if it were a file in `scenes/`, so `../assets/...` resolves.
+pub fn scene(text: &str) -> Model {
+    let path = root().join("scenes").join("inline-test.toml");
+    Model::parse(&path, text).unwrap_or_else(|e| panic!("scene does not parse: {e}"))
+}
+
+/// A scene with the given object asset, mass and grasp contacts, defaults elsewhere.
+pub fn scene_with(object: &str, mass_kg: f64, contacts: &str, trial_extra: &str) -> Model {
+    scene(&format!(
+        r#"
+seed = 7
+[object]
+asset = "../assets/objects/{object}.toml"
+mass_kg = {mass_kg}
+[hand]
+asset = "../assets/hands/three_finger.toml"
+{trial_extra}
+[grasp]
+contacts = [{contacts}]
+"#
+    ))
+}
+
+/// Writes `text` to `dir/name` and returns the path.
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
