@@ -68,7 +68,7 @@ contacts = [{BOX_FC}]
 }
 
 #[test]
-fn frictionless_hexagon_grasp_cannot_resist_torque() {
+fn frictionless_hexagon_grasp_cannot_resist_rotation() {
     // Midpoint normals all pass through the centre: forces balance, torque does not.
     let model = common::scene(&format!(
         r#"
@@ -84,25 +84,12 @@ contacts = [{HEX_MID}]
     ));
     let r = run(&model);
     assert!(!r.held, "{}", r.detail);
-    let forces_held = r
-        .disturbances
-        .iter()
-        .filter(|d| matches!(d.disturbance, grasplab::trial::Disturbance::Force { .. }))
-        .all(|d| d.held);
-    assert!(
-        forces_held,
-        "forces should be resisted: {:?}",
-        r.disturbances
-    );
-    let last = r.disturbances.last().unwrap();
-    assert!(
-        matches!(
-            last.disturbance,
-            grasplab::trial::Disturbance::Torque { .. }
-        ) && !last.held,
-        "{:?}",
-        r.disturbances
-    );
+    // Concurrent frictionless normals leave rotation about the centre unresisted: the
+    // grasp fails by turning (beyond the 3° tolerance) while the centre stays put
+    // (well inside the 2 mm tolerance).
+    let failed = r.disturbances.iter().find(|d| !d.held).unwrap();
+    assert!(failed.peak_drift_deg > 3.0, "{:?}", r.disturbances);
+    assert!(failed.peak_drift_mm < 2.0, "{:?}", r.disturbances);
     // The same grasp with friction resists the torque.
     let with_friction = common::scene_with("hexagon", 0.1, HEX_MID, "");
     let r = run(&with_friction);

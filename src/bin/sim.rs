@@ -6,6 +6,7 @@
 //! Exit status 0 when every run completed, whatever the grasp outcome; 1 with a one-line
 //! reason on bad input.
 
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -32,13 +33,14 @@ struct Args {
 }
 
 fn run(args: &Args) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
     for scene in &args.scenes {
         let model = Model::load(scene)?;
         let seed = args.seed.unwrap_or(model.seed);
         let start = std::time::Instant::now();
         let result = run_trial(&model, seed, &mut NoObserver)?;
         let wall = start.elapsed().as_secs_f64();
-        print!("{}", grasplab::report::trial_summary(&result));
+        write!(out, "{}", grasplab::report::trial_summary(&result))?;
         let dir = match &args.out {
             Some(d) if args.scenes.len() == 1 => d.clone(),
             Some(d) => d.join(&model.name),
@@ -46,12 +48,13 @@ fn run(args: &Args) -> anyhow::Result<()> {
         };
         let path = grasplab::report::write_results(&dir, &model, std::slice::from_ref(&result))
             .with_context(|| format!("writing results for {}", scene.display()))?;
-        println!(
+        writeln!(
+            out,
             "  wall time {:.3} s ({:.1} simulated s per wall s); results: {}",
             wall,
             result.hold.sim_time_s / wall.max(1e-9),
             path.display()
-        );
+        )?;
     }
     Ok(())
 }
@@ -61,6 +64,12 @@ fn main() -> ExitCode {
     match run(&args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            // A closed pipe (`sim ... | head`) is not an error of the run.
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            {
+                return ExitCode::SUCCESS;
+            }
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
         }

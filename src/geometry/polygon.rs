@@ -138,7 +138,22 @@ impl Polygon {
             }
         }
         let area = signed_area(&vertices);
-        if area.abs() <= scale * scale * 1e-9 {
+        let area_eps = scale * scale * 1e-9;
+        // All vertices on one line: degenerate, reported as zero area rather than as
+        // the overlapping edges it also has.
+        let far = vertices
+            .iter()
+            .max_by(|a, b| {
+                (*a - vertices[0])
+                    .norm()
+                    .total_cmp(&(*b - vertices[0]).norm())
+            })
+            .copied()
+            .unwrap_or(vertices[0]);
+        if vertices
+            .iter()
+            .all(|&p| orient(vertices[0], far, p).abs() <= area_eps)
+        {
             return Err(PolygonError::ZeroArea { area_m2: area });
         }
         let orient_eps = scale * scale * 1e-12;
@@ -168,6 +183,9 @@ impl Polygon {
                     return Err(PolygonError::SelfIntersecting(i, j));
                 }
             }
+        }
+        if area.abs() <= area_eps {
+            return Err(PolygonError::ZeroArea { area_m2: area });
         }
         let mut vertices = vertices;
         if area < 0.0 {

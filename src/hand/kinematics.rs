@@ -133,9 +133,8 @@ impl FingerChain {
 
     fn within_limits(&self, q: &JointAngles) -> Result<(), (usize, f64)> {
         let mut worst: Option<(usize, f64)> = None;
-        for i in 0..self.n {
-            let [lo, hi] = self.limits_rad[i];
-            let excess = (lo - q[i]).max(q[i] - hi);
+        for (i, (&[lo, hi], &qi)) in self.limits_rad.iter().zip(q).take(self.n).enumerate() {
+            let excess = (lo - qi).max(qi - hi);
             if excess > 0.0 && worst.is_none_or(|(_, e)| excess < e) {
                 worst = Some((i, excess));
             }
@@ -315,7 +314,7 @@ mod tests {
             let tip = f.tip(&sol.angles);
             assert!((tip - target).norm() < 1e-9, "{tip} vs {target}");
             let (_, abs) = f.forward(&sol.angles);
-            let want = (ay as f64).atan2(ax);
+            let want = ay.atan2(ax);
             assert!(wrap_angle(abs[2] - want).abs() < 1e-9);
         }
     }

@@ -12,13 +12,12 @@ use crate::geometry::PolygonError;
 #[derive(Debug, Error)]
 pub enum ModelError {
     /// The file could not be read.
-    #[error("{path}: cannot read file: {source}")]
+    #[error("{path}: cannot read file: {cause}")]
     Io {
         /// The file.
         path: PathBuf,
         /// The operating-system error.
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The file is not valid TOML, or a key is unknown, missing or of the wrong type.
     #[error("{path}:{line}:{column}: {message}")]
@@ -43,15 +42,14 @@ pub enum ModelError {
         reason: String,
     },
     /// An object asset's vertex list is not a valid simple polygon.
-    #[error("{path}: `{key}`: invalid polygon: {source}")]
+    #[error("{path}: `{key}`: invalid polygon: {cause}")]
     Polygon {
         /// The asset file.
         path: PathBuf,
         /// The key holding the vertices.
         key: String,
         /// What is wrong with the polygon.
-        #[source]
-        source: PolygonError,
+        cause: PolygonError,
     },
 }
 
@@ -95,9 +93,9 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
 
 /// Reads a whole file, mapping the error to [`ModelError::Io`].
 pub(crate) fn read_file(path: &std::path::Path) -> Result<String, ModelError> {
-    std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+    std::fs::read_to_string(path).map_err(|cause| ModelError::Io {
         path: path.to_path_buf(),
-        source,
+        cause,
     })
 }
 

@@ -52,10 +52,10 @@ impl ObjectAsset {
             .iter()
             .map(|v| Point2::new(v[0] * 1e-3, v[1] * 1e-3))
             .collect();
-        let polygon = Polygon::new(vertices).map_err(|source| ModelError::Polygon {
+        let polygon = Polygon::new(vertices).map_err(|cause| ModelError::Polygon {
             path: path.to_path_buf(),
             key: "vertices_mm".into(),
-            source,
+            cause,
         })?;
         Ok(Self {
             name: file.name,

@@ -33,13 +33,12 @@ pub const RESULTS_SCHEMA: &str = "grasplab.results/1";
 #[derive(Debug, Error)]
 pub enum ReportError {
     /// File-system error.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         /// The file or directory.
         path: String,
         /// The error.
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Serialisation error.
     #[error("serialising results: {0}")]
@@ -75,15 +74,15 @@ pub fn write_results(
     model: &Model,
     trials: &[TrialResult],
 ) -> Result<std::path::PathBuf, ReportError> {
-    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io {
+    std::fs::create_dir_all(dir).map_err(|cause| ReportError::Io {
         path: dir.display().to_string(),
-        source,
+        cause,
     })?;
     let path = dir.join("results.json");
     let text = results_json(model, trials)?;
-    std::fs::write(&path, text).map_err(|source| ReportError::Io {
+    std::fs::write(&path, text).map_err(|cause| ReportError::Io {
         path: path.display().to_string(),
-        source,
+        cause,
     })?;
     Ok(path)
 }

@@ -97,7 +97,7 @@ pub fn run_hold_test(
 ) -> HoldReport {
     match execute_grasp(model, grasp, observer) {
         Ok(g) => hold_test(model, g, observer),
-        Err(report) => report,
+        Err(report) => *report,
     }
 }
 
@@ -107,7 +107,7 @@ pub fn execute_grasp(
     model: &Model,
     grasp: &GraspSpec,
     observer: &mut dyn TrialObserver,
-) -> Result<Grasped, HoldReport> {
+) -> Result<Grasped, Box<HoldReport>> {
     let t = &model.trial;
     let hand = &model.hand.model;
     let r_tip = hand.fingertip_radius_m;
@@ -138,7 +138,10 @@ pub fn execute_grasp(
         let c = contacts[i];
         let start = c.tip_at_contact - c.normal * t.approach_clearance_m;
         let unreachable = |what: &str, e: IkError| {
-            HoldReport::early(Cause::Unreachable, format!("{} {what}: {e}", finger.name))
+            Box::new(HoldReport::early(
+                Cause::Unreachable,
+                format!("{} {what}: {e}", finger.name),
+            ))
         };
         let sol = chain
             .inverse(start, c.normal, None)
@@ -154,8 +157,12 @@ pub fn execute_grasp(
         chains.push(chain);
     }
 
-    let mut world = World::build(model, &preshape)
-        .map_err(|e| HoldReport::early(Cause::PhysicsError, format!("world: {e}")))?;
+    let mut world = World::build(model, &preshape).map_err(|e| {
+        Box::new(HoldReport::early(
+            Cause::PhysicsError,
+            format!("world: {e}"),
+        ))
+    })?;
     let dt = world.dt_s();
     let forces: Vec<f64> = grasp.forces_n.clone().unwrap_or_else(|| {
         balanced_normal_forces(&contacts, model.object.polygon_in_world().centroid(), r_tip)
@@ -171,7 +178,7 @@ pub fn execute_grasp(
             world.step();
             observer.on_step(&world, $phase);
             if let Some(f) = physics_error(&world, t.max_speed_m_s) {
-                return Err(finish(report, &world, None, f));
+                return Err(Box::new(finish(report, &world, None, f)));
             }
         }};
     }
@@ -203,7 +210,7 @@ pub fn execute_grasp(
                         cause: Cause::Unreachable,
                         detail: format!("{} approach path: {e}", hand.fingers[i].name),
                     };
-                    return Err(finish(report, &world, None, f));
+                    return Err(Box::new(finish(report, &world, None, f)));
                 }
             }
             world.set_joint_targets(i, &command[i]);
@@ -234,7 +241,7 @@ pub fn execute_grasp(
                 travel[i] * 1e3
             ),
         };
-        return Err(finish(report, &world, None, f));
+        return Err(Box::new(finish(report, &world, None, f)));
     }
 
     // Squeeze. The servo target is offset along the impedance direction K⁻¹ Jᵀ n by a

@@ -1,0 +1,155 @@
+//! Stability of the finger chains (impulse joints, the default joint model) and of the
+//! grasped state, plus the outcome causes that need a crafted input.
+
+mod common;
+
+use grasplab::hand::FingerChain;
+use grasplab::model::{ContactSpec, FINGER_COUNT, GraspSpec, JointModel, MAX_JOINTS};
+use grasplab::trial::{Cause, NoObserver, execute_grasp, run_hold_test};
+use grasplab::world::World;
+use nalgebra::{Point2, Vector2};
+
+const BOX_FC: &str = "{ edge = 2, at = 0.5 }, { edge = 0, at = 0.25 }, { edge = 0, at = 0.75 }";
+
+/// Preshape angles that put each fingertip 20 mm outside the box contact of `BOX_FC`.
+fn preshape(model: &grasplab::model::Model) -> [[f64; MAX_JOINTS]; FINGER_COUNT] {
+    let grasp = model.grasp.as_ref().unwrap();
+    let hand = &model.hand.model;
+    let mut q = [[0.0; MAX_JOINTS]; FINGER_COUNT];
+    for (i, qi) in q.iter_mut().enumerate() {
+        let chain = FingerChain::new(
+            &hand.fingers[i],
+            &model.hand.palm_pose,
+            hand.max_approach_deviation_rad,
+        );
+        let c = grasp.contacts[i];
+        let target = c.point - c.normal * 0.02;
+        *qi = chain.inverse(target, c.normal, None).unwrap().angles;
+    }
+    q
+}
+
+#[test]
+fn impulse_joint_fingers_hold_their_posture_without_drift() {
+    let mut model = common::scene_with("box", 0.1, BOX_FC, "");
+    // Move the object out of reach: this checks the chains alone.
+    model.object.pose.translation = Vector2::new(1.0, 1.0);
+    let q = preshape(&model);
+    let mut world = World::build(&model, &q).unwrap();
+    let start: Vec<Point2<f64>> = (0..FINGER_COUNT).map(|i| world.tip_in_world(i)).collect();
+    for _ in 0..2000 {
+        world.step();
+    }
+    let (speed, finite) = world.health();
+    assert!(finite && speed < 1e-3, "speed {speed}");
+    for (i, s) in start.iter().enumerate() {
+        let moved = (world.tip_in_world(i) - s).norm();
+        assert!(
+            moved < 5e-5,
+            "finger {i} drifted {:.4} mm in 4 s",
+            moved * 1e3
+        );
+        let fk = world.chains[i].tip(&q[i]);
+        assert!((world.tip_in_world(i) - fk).norm() < 1e-4);
+    }
+}
+
+#[test]
+fn grasped_box_stays_put_and_forces_stay_steady_for_five_seconds() {
+    let model = common::scene_with("box", 0.1, BOX_FC, "");
+    let grasp = model.grasp.clone().unwrap();
+    let Ok(mut g) = execute_grasp(&model, &grasp, &mut NoObserver) else {
+        panic!("grasp execution failed")
+    };
+    g.world.set_support(0.0, 0.0);
+    let com0 = g.world.object_com_in_world();
+    let f0: Vec<f64> = (0..3)
+        .map(|i| g.world.tip_contact(i).normal_force_n)
+        .collect();
+    for _ in 0..2500 {
+        g.world.step();
+    }
+    // rapier reports small steady solver velocities (~2 cm/s on the links) in a static
+    // squeezed state; positions do not move. A blow-up is orders of magnitude faster.
+    let (speed, finite) = g.world.health();
+    assert!(finite && speed < 0.1, "speed {speed}");
+    let drift = (g.world.object_com_in_world() - com0).norm();
+    assert!(drift < 5e-4, "object drifted {:.3} mm", drift * 1e3);
+    for (i, &f) in f0.iter().enumerate() {
+        let now = g.world.tip_contact(i).normal_force_n;
+        assert!(
+            (now - f).abs() < 0.1 * f,
+            "finger {i}: {f:.3} N then {now:.3} N"
+        );
+    }
+}
+
+#[test]
+fn multibody_joint_model_builds_and_steps_without_blow_up() {
+    // Measured alternative (see the physics bench): slower and less accurate, but it
+    // must at least simulate.
+    let mut model = common::scene_with("box", 0.1, BOX_FC, "");
+    model.hand.model.joint_model = JointModel::Multibody;
+    model.object.pose.translation = Vector2::new(1.0, 1.0);
+    let q = preshape(&model);
+    let mut world = World::build(&model, &q).unwrap();
+    for _ in 0..500 {
+        world.step();
+    }
+    let (speed, finite) = world.health();
+    assert!(finite && speed < 1.0, "speed {speed}");
+}
+
+#[test]
+fn a_contact_off_the_surface_makes_the_approach_fail() {
+    let model = common::scene_with("box", 0.1, BOX_FC, "");
+    let mut grasp: GraspSpec = model.grasp.clone().unwrap();
+    // Move f1's contact 12 mm above the top edge: past the 6 mm overtravel it meets nothing.
+    let c = grasp.contacts[0];
+    grasp.contacts[0] = ContactSpec {
+        point: c.point - c.normal * 0.012,
+        normal: c.normal,
+    };
+    let r = run_hold_test(&model, &grasp, &mut NoObserver);
+    assert_eq!(r.cause, Cause::ApproachFailed, "{}", r.detail);
+    assert!(r.detail.contains("f1"), "{}", r.detail);
+    assert!(!r.approach[0].touched && r.approach[1].touched && r.approach[2].touched);
+}
+
+#[test]
+fn a_blow_up_is_reported_as_a_physics_error() {
+    // A speed limit below the approach speed (40 mm/s) flags the first step as a blow-up:
+    // this checks the detection path end to end.
+    let model = common::scene_with(
+        "box",
+        0.1,
+        BOX_FC,
+        "[trial.tolerance]\nmax_speed_m_s = 0.001\n",
+    );
+    let grasp = model.grasp.clone().unwrap();
+    let r = run_hold_test(&model, &grasp, &mut NoObserver);
+    assert_eq!(r.cause, Cause::PhysicsError, "{}", r.detail);
+    assert!(r.detail.contains("blow-up"), "{}", r.detail);
+}
+
+#[test]
+fn every_shipped_object_builds_a_world_with_its_mass() {
+    for entry in std::fs::read_dir(common::root().join("assets/objects")).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let mut model = common::scene_with("box", 0.1, BOX_FC, "");
+        model.object.asset = grasplab::model::ObjectAsset::load(&path).unwrap();
+        model.object.pose.translation = Vector2::new(1.0, 1.0);
+        let q = preshape(&common::scene_with("box", 0.1, BOX_FC, ""));
+        let world = World::build(&model, &q).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let rb = &world.physics.bodies[world.object_body];
+        assert!(
+            (rb.mass() as f64 - 0.1).abs() < 1e-4,
+            "{name}: mass {} (convex pieces must cover the polygon exactly once)",
+            rb.mass()
+        );
+        let com = world.object_com_in_world();
+        let want = model.object.polygon_in_world().centroid();
+        assert!((com - want).norm() < 1e-5, "{name}: com {com} vs {want}");
+    }
+}
