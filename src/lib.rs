@@ -6,3 +6,4 @@
 //! speak them (scene files, printed tables, images).
 
 pub mod geometry;
+pub mod planner;

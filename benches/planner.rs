@@ -1,0 +1,268 @@
+//! Planner speed: force-closure tests per triple, and the full grasp map for
+//! polygons with 10, 50 and 200 grasp regions (target: 50 regions < 20 ms).
+//!
+//! Before criterion's own runs, `main` prints medians measured with plain
+//! timers, each with the ratio to a baseline timed in the same run:
+//! - per triple: the analytic tests against an interior-point LP (clarabel)
+//!   deciding the same thing (a strictly positive null vector of the wrench
+//!   matrix: W λ = 0, λ ≥ 1);
+//! - per map: against the 20 ms target, and against the naive enumeration
+//!   (every ordered finger assignment of every triple put through the wrench
+//!   test, no prefilter) that the planner avoids.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
+};
+use criterion::{BenchmarkId, Criterion, Throughput};
+use grasplab::geometry::Polygon;
+use grasplab::planner::rng::SplitMix64;
+use grasplab::planner::testkit::{
+    random_boundary_contact, random_convex_polygon, random_star_polygon, star_polygon_with_regions,
+};
+use grasplab::planner::*;
+
+const FINGERTIP_M: f64 = 0.005;
+
+fn triple_pool(n: usize) -> Vec<[PreparedContact; 3]> {
+    let mut rng = SplitMix64::new(1);
+    (0..n)
+        .map(|_| {
+            let nv = rng.below(9);
+            let poly = if rng.below(2) == 0 {
+                random_convex_polygon(&mut rng, 3 + nv, 0.05)
+            } else {
+                random_star_polygon(&mut rng, 4 + nv, 0.05, 0.3)
+            };
+            let (com, rho) = (poly.centroid(), poly.radius_about_centroid_m());
+            let alpha = rng.uniform(5.0, 40.0).to_radians();
+            [0, 1, 2].map(|_| {
+                let c = random_boundary_contact(&mut rng, &poly, 1e-3).1;
+                PreparedContact::with_alpha(&c, com, rho, alpha)
+            })
+        })
+        .collect()
+}
+
+/// Force closure by LP: ∃ λ ≥ 1 with W λ = 0 (W the 3×6 primitive wrenches).
+fn lp_force_closure(t: &[PreparedContact; 3]) -> bool {
+    let w = [
+        t[0].wrench_cw,
+        t[0].wrench_ccw,
+        t[1].wrench_cw,
+        t[1].wrench_ccw,
+        t[2].wrench_cw,
+        t[2].wrench_ccw,
+    ];
+    let (mut r, mut c, mut v) = (Vec::new(), Vec::new(), Vec::new());
+    for (k, wk) in w.iter().enumerate() {
+        for row in 0..3 {
+            r.push(row);
+            c.push(k);
+            v.push(wk[row]);
+        }
+        r.push(3 + k);
+        c.push(k);
+        v.push(-1.0);
+    }
+    let a = CscMatrix::new_from_triplets(9, 6, r, c, v);
+    let mut b = vec![0.0; 9];
+    for bk in b.iter_mut().skip(3) {
+        *bk = -1.0;
+    }
+    let p = CscMatrix::zeros((6, 6));
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .build()
+        .unwrap();
+    let mut s = DefaultSolver::new(
+        &p,
+        &[0.0; 6],
+        &a,
+        &b,
+        &[ZeroConeT(3), NonnegativeConeT(6)],
+        settings,
+    )
+    .unwrap();
+    s.solve();
+    matches!(
+        s.solution.status,
+        SolverStatus::Solved | SolverStatus::AlmostSolved
+    )
+}
+
+fn median_s(mut f: impl FnMut(), reps: usize) -> f64 {
+    let mut t: Vec<f64> = (0..reps)
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[reps / 2]
+}
+
+fn polygon_with(n: usize) -> Polygon {
+    star_polygon_with_regions(&mut SplitMix64::new(n as u64), n, FINGERTIP_M)
+}
+
+fn naive_ordered_wrench_tests(map_input: &Polygon) -> usize {
+    let com = map_input.centroid();
+    let rho = map_input.radius_about_centroid_m();
+    let alpha = 17f64.to_radians();
+    let pts: Vec<PreparedContact> = map_input
+        .edges()
+        .map(|e| {
+            PreparedContact::with_alpha(
+                &Contact::new(e.point_at(0.5), e.inward_normal),
+                com,
+                rho,
+                alpha,
+            )
+        })
+        .collect();
+    let n = pts.len();
+    let mut fc = 0;
+    for a in 0..n {
+        for b in 0..n {
+            for c in 0..n {
+                if a != b && b != c && a != c {
+                    fc += force_closure_wrench(&[pts[a], pts[b], pts[c]]) as usize;
+                }
+            }
+        }
+    }
+    fc
+}
+
+fn print_medians() {
+    let pool = triple_pool(4096);
+    let per = |f: &dyn Fn(&[PreparedContact; 3]) -> bool| {
+        median_s(
+            || {
+                let mut k = 0usize;
+                for t in &pool {
+                    k += f(black_box(t)) as usize;
+                }
+                black_box(k);
+            },
+            31,
+        ) / pool.len() as f64
+    };
+    let wrench = per(&|t| force_closure_wrench(t));
+    let geo = per(&|t| force_closure_geometric(t).is_force_closure());
+    let both = per(&|t| force_closure_wrench(t) && force_closure_geometric(t).is_force_closure());
+    let lp_pool = &pool[..256];
+    let lp = median_s(
+        || {
+            for t in lp_pool {
+                black_box(lp_force_closure(black_box(t)));
+            }
+        },
+        5,
+    ) / lp_pool.len() as f64;
+    println!("force closure, median per triple (4096 random triples):");
+    println!(
+        "  (b) wrench test      {:8.1} ns  ({:.2e} triples/s)  LP/this = {:.0}",
+        wrench * 1e9,
+        1.0 / wrench,
+        lp / wrench
+    );
+    println!(
+        "  (a) geometric test   {:8.1} ns  ({:.2e} triples/s)  LP/this = {:.0}",
+        geo * 1e9,
+        1.0 / geo,
+        lp / geo
+    );
+    println!(
+        "  (b) then (a)         {:8.1} ns  ({:.2e} triples/s)  LP/this = {:.0}",
+        both * 1e9,
+        1.0 / both,
+        lp / both
+    );
+    println!("  baseline: clarabel LP {:8.1} ns", lp * 1e9);
+
+    let params = PlannerParams {
+        fingertip_radius_m: FINGERTIP_M,
+        ..Default::default()
+    };
+    println!("grasp map (midpoint contacts, alpha = 17 deg, AlwaysFeasible), median:");
+    for (n, reps) in [(10usize, 51usize), (50, 21), (200, 5)] {
+        let poly = polygon_with(n);
+        let input = PlannerInput::from_polygon(&poly, poly.centroid());
+        let map = plan(&input, &params, &AlwaysFeasible).unwrap();
+        assert_eq!(map.regions.len(), n);
+        let t = median_s(
+            || {
+                black_box(plan(black_box(&input), &params, &AlwaysFeasible).unwrap());
+            },
+            reps,
+        );
+        let naive = median_s(
+            || {
+                black_box(naive_ordered_wrench_tests(black_box(&poly)));
+            },
+            reps.min(5),
+        );
+        let target = if n == 50 {
+            format!("; target 20 ms: {:.2} of it", t / 20e-3)
+        } else {
+            String::new()
+        };
+        println!(
+            "  {n:>3} regions: {:9.3} ms  ({} triples, {} selected); naive ordered wrench tests alone {:9.3} ms (ratio {:.2}){target}",
+            t * 1e3,
+            map.candidates,
+            map.selected.len(),
+            naive * 1e3,
+            naive / t
+        );
+    }
+}
+
+fn benches(c: &mut Criterion) {
+    let pool = triple_pool(1024);
+    let mut g = c.benchmark_group("force_closure");
+    g.throughput(Throughput::Elements(pool.len() as u64));
+    g.bench_function("wrench", |b| {
+        b.iter(|| {
+            pool.iter()
+                .filter(|t| force_closure_wrench(black_box(t)))
+                .count()
+        })
+    });
+    g.bench_function("geometric", |b| {
+        b.iter(|| {
+            pool.iter()
+                .filter(|t| force_closure_geometric(black_box(t)).is_force_closure())
+                .count()
+        })
+    });
+    g.finish();
+
+    let params = PlannerParams {
+        fingertip_radius_m: FINGERTIP_M,
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("grasp_map");
+    g.sample_size(10);
+    for n in [10usize, 50, 200] {
+        let poly = polygon_with(n);
+        let input = PlannerInput::from_polygon(&poly, poly.centroid());
+        g.bench_with_input(BenchmarkId::from_parameter(n), &input, |b, input| {
+            b.iter(|| plan(black_box(input), &params, &AlwaysFeasible).unwrap())
+        });
+    }
+    g.finish();
+}
+
+fn main() {
+    print_medians();
+    let mut c = Criterion::default().configure_from_args();
+    benches(&mut c);
+    c.final_summary();
+}

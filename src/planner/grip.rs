@@ -1,0 +1,196 @@
+//! Grip forces: the least squeeze that holds a disturbance (for the hold test).
+//!
+//! Unknowns are each contact's normal force f_n and tangential force f_t
+//! (along the normal rotated +90°). The contact forces must cancel the
+//! disturbance wrench (force and torque about the centre of mass), stay in the
+//! friction cones |f_t| ≤ μ f_n (in the plane the Coulomb cone is exactly these
+//! two linear inequalities, so the LP/QP is not an approximation of an SOCP),
+//! and press with at least a minimum normal force. The objective is Σ f_n (an
+//! LP) or Σ f_n² (a QP, which spreads the squeeze evenly). Solved by clarabel.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
+};
+use nalgebra::{Point2, Vector2};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use super::contact::{Contact, cross2};
+use super::serde_util::ser_vectors3;
+
+/// A planar wrench on the object: force (N) and torque about the centre of mass (N·m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct Wrench2 {
+    /// Force x, newtons.
+    pub force_x_n: f64,
+    /// Force y, newtons.
+    pub force_y_n: f64,
+    /// Torque about the centre of mass, newton-metres (counter-clockwise positive).
+    pub torque_nm: f64,
+}
+
+/// What the grip-force program minimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum GripObjective {
+    /// Σ f_n (linear program).
+    #[default]
+    SumNormal,
+    /// Σ f_n² (quadratic program).
+    SumSquaredNormal,
+}
+
+/// The contact forces found.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GripForces {
+    /// Normal force at each contact, newtons (≥ the requested minimum).
+    pub normal_n: [f64; 3],
+    /// Tangential force at each contact along the normal rotated +90°, newtons.
+    pub tangential_n: [f64; 3],
+    /// Each contact's force on the object, object frame, newtons.
+    #[serde(serialize_with = "ser_vectors3")]
+    pub force_n: [Vector2<f64>; 3],
+    /// Σ f_n, newtons.
+    pub total_normal_n: f64,
+}
+
+/// Why no grip forces were found.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum GripError {
+    /// An input is non-finite or out of range; names it.
+    #[error("grip forces: invalid {what}")]
+    InvalidInput {
+        /// Which input.
+        what: &'static str,
+    },
+    /// No forces inside the friction cones (with the minimum squeeze) balance
+    /// the disturbance: the grasp cannot hold it.
+    #[error("no contact forces inside the friction cones balance the disturbance")]
+    Infeasible,
+    /// The solver failed.
+    #[error("clarabel failed: {0}")]
+    Solver(String),
+}
+
+/// The smallest grip forces that hold `disturbance` (a wrench the world applies
+/// to the object). `alpha_rad` is the friction half-angle; `min_normal_n` the
+/// least normal force per contact (so the fingers keep touching).
+pub fn grip_forces(
+    contacts: &[Contact; 3],
+    com: Point2<f64>,
+    alpha_rad: f64,
+    disturbance: Wrench2,
+    min_normal_n: f64,
+    objective: GripObjective,
+) -> Result<GripForces, GripError> {
+    if !(alpha_rad > 0.0 && alpha_rad < std::f64::consts::FRAC_PI_2) {
+        return Err(GripError::InvalidInput {
+            what: "friction half-angle (need 0 < α < π/2)",
+        });
+    }
+    if !(min_normal_n.is_finite() && min_normal_n >= 0.0) {
+        return Err(GripError::InvalidInput {
+            what: "minimum normal force (need finite ≥ 0)",
+        });
+    }
+    if ![
+        disturbance.force_x_n,
+        disturbance.force_y_n,
+        disturbance.torque_nm,
+        com.x,
+        com.y,
+    ]
+    .iter()
+    .all(|v| v.is_finite())
+    {
+        return Err(GripError::InvalidInput {
+            what: "disturbance or centre of mass (non-finite)",
+        });
+    }
+    for c in contacts {
+        let ok = c.point.x.is_finite()
+            && c.point.y.is_finite()
+            && (c.inward_normal.norm() - 1.0).abs() < 1e-6;
+        if !ok {
+            return Err(GripError::InvalidInput {
+                what: "contact (non-finite point or non-unit normal)",
+            });
+        }
+    }
+    let mu = alpha_rad.tan();
+    let r: [Vector2<f64>; 3] = contacts.map(|c| c.point - com);
+    // Torque rows are divided by the lever scale so all rows are O(1).
+    let lever = r.iter().map(|v| v.norm()).fold(0.0, f64::max).max(1e-9);
+    let t: [Vector2<f64>; 3] =
+        contacts.map(|c| Vector2::new(-c.inward_normal.y, c.inward_normal.x));
+
+    let (mut ri, mut ci, mut v) = (Vec::new(), Vec::new(), Vec::new());
+    let mut push = |row: usize, col: usize, val: f64| {
+        if val != 0.0 {
+            ri.push(row);
+            ci.push(col);
+            v.push(val);
+        }
+    };
+    for i in 0..3 {
+        let n = contacts[i].inward_normal;
+        let (cn, ct) = (2 * i, 2 * i + 1);
+        // Equilibrium: Σ f_i = −F_d,  Σ r_i × f_i = −τ_d.
+        push(0, cn, n.x);
+        push(0, ct, t[i].x);
+        push(1, cn, n.y);
+        push(1, ct, t[i].y);
+        push(2, cn, cross2(r[i], n) / lever);
+        push(2, ct, cross2(r[i], t[i]) / lever);
+        // −f_n ≤ −f_min;  f_t − μ f_n ≤ 0;  −f_t − μ f_n ≤ 0.
+        let base = 3 + 3 * i;
+        push(base, cn, -1.0);
+        push(base + 1, cn, -mu);
+        push(base + 1, ct, 1.0);
+        push(base + 2, cn, -mu);
+        push(base + 2, ct, -1.0);
+    }
+    let a = CscMatrix::new_from_triplets(12, 6, ri, ci, v);
+    let mut b = vec![0.0; 12];
+    b[0] = -disturbance.force_x_n;
+    b[1] = -disturbance.force_y_n;
+    b[2] = -disturbance.torque_nm / lever;
+    for i in 0..3 {
+        b[3 + 3 * i] = -min_normal_n;
+    }
+    let (p, q) = match objective {
+        GripObjective::SumNormal => (CscMatrix::zeros((6, 6)), vec![1.0, 0.0, 1.0, 0.0, 1.0, 0.0]),
+        GripObjective::SumSquaredNormal => (
+            // ½ xᵀPx with P = 2 on the normal forces gives Σ f_n².
+            CscMatrix::new_from_triplets(6, 6, vec![0, 2, 4], vec![0, 2, 4], vec![2.0; 3]),
+            vec![0.0; 6],
+        ),
+    };
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .build()
+        .map_err(|e| GripError::Solver(e.to_string()))?;
+    let cones = [ZeroConeT(3), NonnegativeConeT(9)];
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
+        .map_err(|e| GripError::Solver(format!("{e:?}")))?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            return Err(GripError::Infeasible);
+        }
+        s => return Err(GripError::Solver(format!("{s:?}"))),
+    }
+    let x = &solver.solution.x;
+    let normal_n = [x[0], x[2], x[4]];
+    let tangential_n = [x[1], x[3], x[5]];
+    let force_n =
+        [0, 1, 2].map(|i| contacts[i].inward_normal * normal_n[i] + t[i] * tangential_n[i]);
+    Ok(GripForces {
+        normal_n,
+        tangential_n,
+        force_n,
+        total_normal_n: normal_n.iter().sum(),
+    })
+}

@@ -1,0 +1,658 @@
+//! The planner proper: G = f(glist, gparam, com) (seed eq. 7) → the grasp map (eq. 8).
+
+use nalgebra::{Point2, Vector2};
+use serde::Serialize;
+use thiserror::Error;
+
+use super::closure::{
+    FocusPattern, cones_may_span, force_closure_geometric, force_closure_wrench,
+    normals_positively_span, ponce_faverjon_literal,
+};
+use super::contact::{Contact, PreparedContact};
+use super::feasibility::{GraspFeasibility, RejectReason};
+use super::focus::best_focus;
+use super::params::{FingerOrder, PlannerParams, PlannerParamsError};
+use super::quality::{GraspQuality, contact_distances, epsilon_l1};
+use super::regions::{GraspRegion, ShortSegment, grasp_regions};
+use super::rng::SplitMix64;
+use super::serde_util::ser_point;
+use crate::geometry::{Polygon, PolygonError};
+
+/// What the planner needs from vision: the contour and the centre of mass.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannerInput {
+    /// Contour polygon vertices, counter-clockwise, metres (a clockwise list is
+    /// accepted and reversed; segment indices then refer to the reversed order,
+    /// as in [`Polygon::vertices`]).
+    pub vertices: Vec<Point2<f64>>,
+    /// Centre of mass, metres.
+    pub com: Point2<f64>,
+}
+
+impl PlannerInput {
+    /// From a validated polygon.
+    pub fn from_polygon(polygon: &Polygon, com: Point2<f64>) -> Self {
+        Self {
+            vertices: polygon.vertices().to_vec(),
+            com,
+        }
+    }
+}
+
+/// Why the planner could not run.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum PlannerError {
+    /// A parameter is out of range.
+    #[error(transparent)]
+    Params(#[from] PlannerParamsError),
+    /// The contour is not a valid simple polygon.
+    #[error("object contour: {0}")]
+    Polygon(#[from] PolygonError),
+    /// The centre of mass has a non-finite coordinate.
+    #[error("the centre of mass is not finite")]
+    NonFiniteCom,
+    /// A given contact is unusable.
+    #[error("contact {index}: {what}")]
+    BadContact {
+        /// Which contact (0-based, finger order).
+        index: usize,
+        /// What is wrong with it.
+        what: &'static str,
+    },
+}
+
+/// A contact point on a grasp region.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ContactPoint {
+    /// Index of its grasp region in glist.
+    pub region: usize,
+    /// Index of the polygon segment.
+    pub segment: usize,
+    /// Arc length from the region's start, metres.
+    pub arc_m: f64,
+    /// The contact (point and inward normal).
+    pub contact: Contact,
+    /// Distance from the centre of mass, metres.
+    pub com_distance_m: f64,
+}
+
+/// Which geometric facts certified a grasp (beyond the two agreeing tests).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct ClosureFlags {
+    /// A focus point lies in front of all three contacts inside their triangle
+    /// (the seed's forward-cone case).
+    pub forward_focus: bool,
+    /// The contacts were collinear.
+    pub collinear: bool,
+    /// The inward normals positively span the plane.
+    pub normals_positively_span: bool,
+    /// Number of certifying focus patterns.
+    pub focus_patterns: u8,
+}
+
+/// A selected grasp: force closure, feasible for the hand.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Grasp {
+    /// Contact of finger f1, f2, f3 as indices into [`GraspMap::contact_points`].
+    pub contacts: [usize; 3],
+    /// Geometric facts.
+    pub closure: ClosureFlags,
+    /// Quality measures.
+    pub quality: GraspQuality,
+    /// d1, d2, d3: distance of each finger's contact from the centre of mass, metres.
+    pub contact_distances_m: [f64; 3],
+    /// Within the acceptance bounds (and with a focus in the window).
+    pub accepted: bool,
+    /// Ranking score (see [`PlannerParams::ranking`]); `None` without a focus.
+    pub score: Option<f64>,
+}
+
+/// A rejected contact triple (a member of G_r).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct RejectedGrasp {
+    /// Contact indices; finger order f1, f2, f3 of the first assignment tried
+    /// when the hand rejected it, ascending for [`RejectReason::NotForceClosure`].
+    pub contacts: [usize; 3],
+    /// Why.
+    pub reason: RejectReason,
+}
+
+/// Complete counts of G_r by reason.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct RejectionCounts {
+    /// Segments shorter than 2·f_r (these are segments, not triples).
+    pub region_too_short: u64,
+    /// Candidate triples that are not force closure (all of the next two included).
+    pub not_force_closure: u64,
+    /// …of which the cone-span prefilter discarded without an exact test.
+    pub pruned_by_cone_span: u64,
+    /// …of which the two exact tests disagreed (numerically marginal; treated as not force closure).
+    pub methods_disagree: u64,
+    /// Force-closure triples no assignment of which the hand could reach.
+    pub unreachable: u64,
+    /// Force-closure triples every assignment of which collided.
+    pub collision: u64,
+}
+
+/// The grasp map G = {G_s, G_b, G_r} (seed eq. 8) and everything needed to read it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GraspMap {
+    /// Centre of mass, metres.
+    #[serde(serialize_with = "ser_point")]
+    pub com: Point2<f64>,
+    /// Object size ρ (largest vertex distance from the centre of mass), metres;
+    /// the torque scale of the wrench space.
+    pub object_size_m: f64,
+    /// Friction half-angle α, radians.
+    pub friction_half_angle_rad: f64,
+    /// Fingertip radius f_r, metres.
+    pub fingertip_radius_m: f64,
+    /// glist.
+    pub regions: Vec<GraspRegion>,
+    /// Segments rejected as too short (G_r, reason region too short).
+    pub short_segments: Vec<ShortSegment>,
+    /// All contact points on the regions.
+    pub contact_points: Vec<ContactPoint>,
+    /// Candidate contact triples examined (unordered).
+    pub candidates: u64,
+    /// G_s, sorted by contact indices.
+    pub selected: Vec<Grasp>,
+    /// G_b: indices into `selected`, best first.
+    pub best: Vec<usize>,
+    /// A reproducible sample of rejected triples, at most
+    /// [`PlannerParams::rejected_sample_per_reason`] per reason.
+    pub rejected_sample: Vec<RejectedGrasp>,
+    /// Complete rejection counts.
+    pub rejected_counts: RejectionCounts,
+}
+
+impl GraspMap {
+    /// The grasps of G_b, best first.
+    pub fn best_grasps(&self) -> impl Iterator<Item = &Grasp> + '_ {
+        self.best.iter().map(|&i| &self.selected[i])
+    }
+
+    /// The contacts of a grasp in finger order.
+    pub fn grasp_contacts(&self, g: &Grasp) -> [Contact; 3] {
+        g.contacts.map(|i| self.contact_points[i].contact)
+    }
+
+    /// Whether any force-closure, feasible grasp was found.
+    pub fn has_force_closure(&self) -> bool {
+        !self.selected.is_empty()
+    }
+}
+
+/// Reservoir sampling (Vitter's algorithm R) with a seeded generator.
+struct Reservoir {
+    items: Vec<RejectedGrasp>,
+    seen: u64,
+    cap: usize,
+}
+
+impl Reservoir {
+    fn new(cap: usize) -> Self {
+        Self {
+            items: Vec::with_capacity(cap.min(1024)),
+            seen: 0,
+            cap,
+        }
+    }
+
+    fn offer(&mut self, g: RejectedGrasp, rng: &mut SplitMix64) {
+        self.seen += 1;
+        if self.items.len() < self.cap {
+            self.items.push(g);
+        } else if self.cap > 0 {
+            let j = rng.below(self.seen as usize);
+            if j < self.cap {
+                self.items[j] = g;
+            }
+        }
+    }
+}
+
+fn object_size(polygon: &Polygon, com: Point2<f64>) -> f64 {
+    polygon
+        .vertices()
+        .iter()
+        .map(|v| (v - com).norm())
+        .fold(0.0, f64::max)
+}
+
+/// Plans from vision's plain output. See [`plan_polygon`].
+pub fn plan<H: GraspFeasibility + ?Sized>(
+    input: &PlannerInput,
+    params: &PlannerParams,
+    hand: &H,
+) -> Result<GraspMap, PlannerError> {
+    params.validate()?;
+    let polygon = Polygon::new(input.vertices.clone())?;
+    plan_polygon(&polygon, input.com, params, hand)
+}
+
+/// The grasp map of a polygon.
+///
+/// 1. glist: edges at least 2·f_r long; contact points on them.
+/// 2. Every unordered triple of contact points (two on one region only when
+///    allowed and at least 2·f_r apart; never three) is a candidate. Force
+///    closure does not depend on the finger assignment, so each triple is
+///    tested once: a cheap necessary condition (the cones' directions must
+///    positively span the plane), then the wrench test (b), then the geometric
+///    test (a); a triple is force closure only when both agree.
+/// 3. For force-closure triples: focus F, R, d, ε, d1..d3; then finger
+///    assignments (see [`FingerOrder`]) are offered to `hand` until one passes.
+/// 4. Acceptance and ranking give G_b (see [`PlannerParams`]).
+pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
+    polygon: &Polygon,
+    com: Point2<f64>,
+    params: &PlannerParams,
+    hand: &H,
+) -> Result<GraspMap, PlannerError> {
+    params.validate()?;
+    if !(com.x.is_finite() && com.y.is_finite()) {
+        return Err(PlannerError::NonFiniteCom);
+    }
+    let fr = params.fingertip_radius_m;
+    let alpha = params.friction_half_angle_rad();
+    let (sin_a, cos_a) = alpha.sin_cos();
+    let rho = object_size(polygon, com);
+    let (regions, short_segments) = grasp_regions(polygon, com, fr);
+
+    let k = params.contact_sampling.per_region();
+    let mut contact_points = Vec::with_capacity(regions.len() * k);
+    for r in &regions {
+        let usable = (r.length_m - 2.0 * fr).max(0.0);
+        for j in 0..k {
+            let arc_m = fr + usable * (j as f64 + 0.5) / k as f64;
+            let point = r.point_at(arc_m);
+            contact_points.push(ContactPoint {
+                region: r.index,
+                segment: r.segment,
+                arc_m,
+                contact: Contact {
+                    point,
+                    inward_normal: r.inward_normal,
+                },
+                com_distance_m: (point - com).norm(),
+            });
+        }
+    }
+
+    // Enumerate in order of normal angle, so the three angles of a triple are
+    // sorted and the cone-span prefilter is three subtractions.
+    let n = contact_points.len();
+    let prepared_all: Vec<PreparedContact> = contact_points
+        .iter()
+        .map(|c| PreparedContact::new(&c.contact, com, rho, cos_a, sin_a))
+        .collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| {
+        prepared_all[a]
+            .normal_angle_rad
+            .total_cmp(&prepared_all[b].normal_angle_rad)
+            .then(a.cmp(&b))
+    });
+    let sp: Vec<PreparedContact> = order.iter().map(|&i| prepared_all[i]).collect();
+    let sreg: Vec<usize> = order.iter().map(|&i| contact_points[i].region).collect();
+    let sarc: Vec<f64> = order.iter().map(|&i| contact_points[i].arc_m).collect();
+    let min_gap = 2.0 * fr * (1.0 - 1e-9);
+    let pair_ok = |a: usize, b: usize| -> bool {
+        sreg[a] != sreg[b] || (params.allow_shared_region && (sarc[a] - sarc[b]).abs() >= min_gap)
+    };
+
+    let mut rng = SplitMix64::new(params.sample_seed);
+    let cap = params.rejected_sample_per_reason;
+    let mut res_nfc = Reservoir::new(cap);
+    let mut res_unreach = Reservoir::new(cap);
+    let mut res_coll = Reservoir::new(cap);
+    let mut counts = RejectionCounts {
+        region_too_short: short_segments.len() as u64,
+        ..Default::default()
+    };
+    let mut candidates = 0u64;
+    let mut selected: Vec<Grasp> = Vec::new();
+    let window = params.focus_window_rho;
+
+    for a in 0..n {
+        for b in (a + 1)..n {
+            if !pair_ok(a, b) {
+                continue;
+            }
+            let ab_same = sreg[a] == sreg[b];
+            for c in (b + 1)..n {
+                if (ab_same && sreg[b] == sreg[c]) || !pair_ok(a, c) || !pair_ok(b, c) {
+                    continue;
+                }
+                candidates += 1;
+                let tri = [sp[a], sp[b], sp[c]];
+                let orig = {
+                    let mut o = [order[a], order[b], order[c]];
+                    o.sort_unstable();
+                    o
+                };
+                if !cones_may_span(
+                    [
+                        tri[0].normal_angle_rad,
+                        tri[1].normal_angle_rad,
+                        tri[2].normal_angle_rad,
+                    ],
+                    alpha,
+                ) {
+                    counts.not_force_closure += 1;
+                    counts.pruned_by_cone_span += 1;
+                    continue;
+                }
+                let wrench = force_closure_wrench(&tri);
+                let geo = if wrench {
+                    force_closure_geometric(&tri)
+                } else {
+                    Default::default()
+                };
+                if !(wrench && geo.is_force_closure()) {
+                    counts.not_force_closure += 1;
+                    if wrench {
+                        counts.methods_disagree += 1;
+                    }
+                    res_nfc.offer(
+                        RejectedGrasp {
+                            contacts: orig,
+                            reason: RejectReason::NotForceClosure,
+                        },
+                        &mut rng,
+                    );
+                    continue;
+                }
+                let focus = best_focus(&tri, &geo, com, rho, window);
+                let quality = GraspQuality {
+                    focus,
+                    epsilon: epsilon_l1(&tri, alpha),
+                };
+                // Finger assignment: counter-clockwise about the focus (or the com).
+                let centre = focus.map_or(com, |f| f.point);
+                let mut ccw = [order[a], order[b], order[c]];
+                let ang = |i: usize| {
+                    let d: Vector2<f64> = contact_points[i].contact.point - centre;
+                    d.y.atan2(d.x)
+                };
+                ccw.sort_by(|&x, &y| ang(x).total_cmp(&ang(y)).then(x.cmp(&y)));
+                let [u, v, w] = ccw;
+                let rotations = [[u, v, w], [v, w, u], [w, u, v]];
+                let reflections = [[u, w, v], [w, v, u], [v, u, w]];
+                let all = [
+                    rotations[0],
+                    rotations[1],
+                    rotations[2],
+                    reflections[0],
+                    reflections[1],
+                    reflections[2],
+                ];
+                let tries: &[[usize; 3]] = match params.finger_order {
+                    FingerOrder::CcwRotations => &all[..3],
+                    FingerOrder::AllPermutations => &all,
+                };
+                let mut first_err: Option<RejectReason> = None;
+                let mut chosen: Option<[usize; 3]> = None;
+                for t in tries {
+                    let cs = t.map(|i| contact_points[i].contact);
+                    match hand.check(&cs) {
+                        Ok(()) => {
+                            chosen = Some(*t);
+                            break;
+                        }
+                        Err(e) => {
+                            first_err.get_or_insert(e);
+                        }
+                    }
+                }
+                let Some(assign) = chosen else {
+                    let reason = first_err.unwrap_or(RejectReason::Unreachable);
+                    let rej = RejectedGrasp {
+                        contacts: tries[0],
+                        reason,
+                    };
+                    match reason {
+                        RejectReason::Collision => {
+                            counts.collision += 1;
+                            res_coll.offer(rej, &mut rng);
+                        }
+                        RejectReason::NotForceClosure => {
+                            counts.not_force_closure += 1;
+                            res_nfc.offer(rej, &mut rng);
+                        }
+                        // Unreachable, and a hand that (oddly) says region-too-short.
+                        _ => {
+                            counts.unreachable += 1;
+                            res_unreach.offer(rej, &mut rng);
+                        }
+                    }
+                    continue;
+                };
+                let contact_distances_m =
+                    contact_distances(assign.map(|i| contact_points[i].contact.point), com);
+                // The focus pattern was found with the contacts in enumeration
+                // order; report it in finger order.
+                let enum_order = [order[a], order[b], order[c]];
+                let slot = assign.map(|i| enum_order.iter().position(|&e| e == i).unwrap_or(0));
+                let mut quality = quality;
+                if let Some(f) = quality.focus.as_mut() {
+                    f.pattern = f.pattern.permuted(slot);
+                }
+                let closure = ClosureFlags {
+                    forward_focus: geo.forward_focus(),
+                    collinear: geo.collinear(),
+                    normals_positively_span: normals_positively_span(&tri),
+                    focus_patterns: geo.certified.count_ones() as u8,
+                };
+                let (accepted, score) = rank(&quality, rho, params);
+                selected.push(Grasp {
+                    contacts: assign,
+                    closure,
+                    quality,
+                    contact_distances_m,
+                    accepted,
+                    score,
+                });
+            }
+        }
+    }
+
+    selected.sort_by_key(|g| {
+        let mut k = g.contacts;
+        k.sort_unstable();
+        (k, g.contacts)
+    });
+    let mut best: Vec<usize> = (0..selected.len())
+        .filter(|&i| selected[i].accepted)
+        .collect();
+    best.sort_by(|&x, &y| {
+        let sx = selected[x].score.unwrap_or(f64::NEG_INFINITY);
+        let sy = selected[y].score.unwrap_or(f64::NEG_INFINITY);
+        sy.total_cmp(&sx).then(x.cmp(&y))
+    });
+    best.truncate(params.best_count);
+
+    let mut rejected_sample = res_nfc.items;
+    rejected_sample.extend(res_unreach.items);
+    rejected_sample.extend(res_coll.items);
+    rejected_sample.sort_by_key(|r| (r.reason, r.contacts));
+
+    Ok(GraspMap {
+        com,
+        object_size_m: rho,
+        friction_half_angle_rad: alpha,
+        fingertip_radius_m: fr,
+        regions,
+        short_segments,
+        contact_points,
+        candidates,
+        selected,
+        best,
+        rejected_sample,
+        rejected_counts: counts,
+    })
+}
+
+/// The quality test. Acceptable: a focus in the window and R, d, ε within the
+/// acceptance bounds. Score: w_R·R/ρ − w_d·d/ρ + w_ε·ε (dimensionless; larger R
+/// and ε and smaller d are better, as the seed reads Table 1).
+fn rank(q: &GraspQuality, rho: f64, params: &PlannerParams) -> (bool, Option<f64>) {
+    let Some(f) = q.focus else {
+        return (false, None);
+    };
+    let acc = &params.acceptance;
+    let accepted = acc.focus_radius_m.contains(f.radius_m)
+        && acc.focus_offset_m.contains(f.offset_m)
+        && acc.epsilon.contains(q.epsilon);
+    let w = &params.ranking;
+    let score = w.focus_radius * f.radius_m / rho - w.focus_offset * f.offset_m / rho
+        + w.epsilon * q.epsilon;
+    (accepted, Some(score))
+}
+
+/// Force closure and quality of given contacts (no hand).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ContactAnalysis {
+    /// Both methods agree that the grasp is force closure.
+    pub force_closure: bool,
+    /// Method (a), the geometric focus test.
+    pub geometric: bool,
+    /// Method (b), the wrench test.
+    pub wrench: bool,
+    /// The seed's forward-cone case certifies.
+    pub forward_focus: bool,
+    /// The contacts are collinear.
+    pub collinear: bool,
+    /// The inward normals positively span the plane.
+    pub normals_positively_span: bool,
+    /// Ponce & Faverjon's linear sufficient condition, read literally.
+    pub ponce_faverjon_literal: bool,
+    /// The certifying focus patterns (up to 14; unused slots `None`).
+    pub focus_patterns: [Option<FocusPattern>; 14],
+    /// Quality, when force closure.
+    pub quality: Option<GraspQuality>,
+    /// d1, d2, d3, metres.
+    pub contact_distances_m: [f64; 3],
+}
+
+/// Analyses three contacts on an object with centre of mass `com` and size
+/// `rho_m` (the torque scale; the planner uses the largest vertex distance).
+pub fn analyse_contacts(
+    contacts: &[Contact; 3],
+    com: Point2<f64>,
+    rho_m: f64,
+    alpha_rad: f64,
+    focus_window_rho: f64,
+) -> Result<ContactAnalysis, PlannerError> {
+    if !(com.x.is_finite() && com.y.is_finite()) {
+        return Err(PlannerError::NonFiniteCom);
+    }
+    if !(rho_m.is_finite() && rho_m > 0.0) {
+        return Err(PlannerError::BadContact {
+            index: 0,
+            what: "object size must be positive and finite",
+        });
+    }
+    if !(alpha_rad > 0.0 && alpha_rad < std::f64::consts::FRAC_PI_2) {
+        return Err(PlannerError::Params(PlannerParamsError::OutOfRange {
+            field: "friction_half_angle_deg",
+            value: alpha_rad.to_degrees(),
+            expected: "degrees in (0, 90)",
+        }));
+    }
+    for (index, c) in contacts.iter().enumerate() {
+        if !(c.point.x.is_finite() && c.point.y.is_finite()) {
+            return Err(PlannerError::BadContact {
+                index,
+                what: "non-finite point",
+            });
+        }
+        if (c.inward_normal.norm() - 1.0).abs() >= 1e-6 || !c.inward_normal.norm().is_finite() {
+            return Err(PlannerError::BadContact {
+                index,
+                what: "the inward normal must be a unit vector",
+            });
+        }
+    }
+    for i in 0..3 {
+        for j in (i + 1)..3 {
+            if (contacts[i].point - contacts[j].point).norm() <= 1e-9 * rho_m {
+                return Err(PlannerError::BadContact {
+                    index: j,
+                    what: "coincides with another contact",
+                });
+            }
+        }
+    }
+    let tri = contacts.map(|c| PreparedContact::with_alpha(&c, com, rho_m, alpha_rad));
+    let wrench = force_closure_wrench(&tri);
+    let geo = force_closure_geometric(&tri);
+    let force_closure = wrench && geo.is_force_closure();
+    let mut focus_patterns = [None; 14];
+    for (slot, p) in focus_patterns.iter_mut().zip(geo.patterns()) {
+        *slot = Some(p);
+    }
+    let quality = force_closure.then(|| GraspQuality {
+        focus: best_focus(&tri, &geo, com, rho_m, focus_window_rho),
+        epsilon: epsilon_l1(&tri, alpha_rad),
+    });
+    Ok(ContactAnalysis {
+        force_closure,
+        geometric: geo.is_force_closure(),
+        wrench,
+        forward_focus: geo.forward_focus(),
+        collinear: geo.collinear(),
+        normals_positively_span: normals_positively_span(&tri),
+        ponce_faverjon_literal: ponce_faverjon_literal(&tri),
+        focus_patterns,
+        quality,
+        contact_distances_m: contact_distances(contacts.map(|c| c.point), com),
+    })
+}
+
+/// A scene-given grasp's evaluation: analysis plus the hand's verdict.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GraspEvaluation {
+    /// Force closure and quality.
+    pub analysis: ContactAnalysis,
+    /// `Some(reason)` when the hand rejects the grasp as given (finger order kept).
+    pub infeasible: Option<RejectReason>,
+    /// Acceptable by the quality test.
+    pub accepted: bool,
+    /// Ranking score, as in the map.
+    pub score: Option<f64>,
+}
+
+/// Evaluates contacts given directly (e.g. by a scene) on the object of
+/// `input`, with the planner's parameters: force closure, quality, and the
+/// hand's feasibility for the given finger order.
+pub fn evaluate_grasp<H: GraspFeasibility + ?Sized>(
+    input: &PlannerInput,
+    contacts: &[Contact; 3],
+    params: &PlannerParams,
+    hand: &H,
+) -> Result<GraspEvaluation, PlannerError> {
+    params.validate()?;
+    let polygon = Polygon::new(input.vertices.clone())?;
+    if !(input.com.x.is_finite() && input.com.y.is_finite()) {
+        return Err(PlannerError::NonFiniteCom);
+    }
+    let rho = object_size(&polygon, input.com);
+    let analysis = analyse_contacts(
+        contacts,
+        input.com,
+        rho,
+        params.friction_half_angle_rad(),
+        params.focus_window_rho,
+    )?;
+    let (accepted, score) = analysis
+        .quality
+        .as_ref()
+        .map_or((false, None), |q| rank(q, rho, params));
+    Ok(GraspEvaluation {
+        analysis,
+        infeasible: hand.check(contacts).err(),
+        accepted,
+        score,
+    })
+}

@@ -1,0 +1,52 @@
+//! The grasp planner (seed §2, §4, Table 1): grasp regions, friction cones,
+//! force closure two ways, quality, the grasp map, grip forces.
+//!
+//! Input is plain ([`PlannerInput`]: contour vertices and centre of mass, as
+//! vision produces them); the hand's reachability and collision checks come in
+//! through [`GraspFeasibility`]. Entry points:
+//! - [`plan`] / [`plan_polygon`]: the grasp map G = {G_s, G_b, G_r};
+//! - [`evaluate_grasp`] / [`analyse_contacts`]: one given grasp;
+//! - [`grip_forces`]: the least squeeze that holds a disturbance wrench;
+//! - [`GraspMap::report`] / [`format_table`]: Table 1 as text; `GraspMap` is `Serialize`.
+//!
+//! Frames and units: everything is in the input's object frame, metres,
+//! radians, newtons; millimetres only in the text tables, degrees only in
+//! [`PlannerParams::friction_half_angle_deg`].
+
+mod closure;
+mod contact;
+mod feasibility;
+mod focus;
+mod grip;
+mod map;
+mod params;
+mod quality;
+mod regions;
+mod report;
+pub mod rng;
+mod serde_util;
+pub mod testkit;
+
+pub use closure::{
+    FocusPattern, GeometricClosure, cones_may_span, double_cones_intersect,
+    force_closure_geometric, force_closure_wrench, normals_positively_span, ponce_faverjon_literal,
+};
+pub use contact::{Contact, FrictionCone, PreparedContact};
+pub use feasibility::{AlwaysFeasible, GraspFeasibility, RejectReason};
+pub use focus::{
+    ChebyshevBall, Focus, FocusPiece, HalfPlane, LpError, MAX_EXACT_PLANES, MAX_PIECE_PLANES,
+    best_focus, chebyshev_clarabel, chebyshev_exact, focus_pieces,
+};
+pub use grip::{GripError, GripForces, GripObjective, Wrench2, grip_forces};
+pub use map::{
+    ClosureFlags, ContactAnalysis, ContactPoint, Grasp, GraspEvaluation, GraspMap, PlannerError,
+    PlannerInput, RejectedGrasp, RejectionCounts, analyse_contacts, evaluate_grasp, plan,
+    plan_polygon,
+};
+pub use params::{
+    AcceptanceBounds, Bound, ContactSampling, FingerOrder, PlannerParams, PlannerParamsError,
+    RankingWeights,
+};
+pub use quality::{GraspQuality, contact_distances, epsilon_l1};
+pub use regions::{GraspRegion, ShortSegment, grasp_regions};
+pub use report::format_table;
