@@ -8,6 +8,7 @@
 pub mod geometry;
 pub mod hand;
 pub mod model;
+pub mod planner;
 pub mod report;
 pub mod trial;
 pub mod world;
