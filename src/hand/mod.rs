@@ -1,5 +1,7 @@
-//! The hand's kinematics and the finger controller's geometry.
+//! The hand's kinematics, approach planning and its feasibility answer to the planner.
 
+mod feasibility;
 mod kinematics;
 
+pub use feasibility::{ApproachPlan, HandFeasibility, plan_approach};
 pub use kinematics::{FingerChain, IkError, IkSolution, JointAngles, wrap_angle};

@@ -27,6 +27,9 @@ struct SceneFile {
     trial: TrialSection,
     #[serde(default)]
     grasp: Option<GraspSection>,
+    /// Grasp planner parameters; the fingertip radius always comes from the hand.
+    #[serde(default)]
+    planner: Option<crate::planner::PlannerParams>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -324,6 +327,8 @@ pub struct Model {
     pub trial: TrialParams,
     /// The grasp to execute, when the scene gives one.
     pub grasp: Option<GraspSpec>,
+    /// Grasp planner parameters (fingertip radius taken from the hand).
+    pub planner: crate::planner::PlannerParams,
 }
 
 impl Model {
@@ -381,6 +386,13 @@ impl Model {
             Some(g) => Some(validate_grasp(path, g, &object.asset.polygon)?),
             None => None,
         };
+        let mut planner = f.planner.unwrap_or_default();
+        planner.fingertip_radius_m = hand.model.fingertip_radius_m;
+        planner.validate().map_err(|e| ModelError::Invalid {
+            path: path.to_path_buf(),
+            key: "planner".into(),
+            reason: e.to_string(),
+        })?;
         let name = f.name.unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -394,6 +406,7 @@ impl Model {
             hand,
             trial,
             grasp,
+            planner,
         })
     }
 }

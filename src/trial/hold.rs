@@ -10,7 +10,7 @@
 use nalgebra::{Point2, Vector2};
 
 use super::outcome::{ApproachResult, Cause, Disturbance, DisturbanceResult, HoldReport};
-use crate::hand::{IkError, wrap_angle};
+use crate::hand::{plan_approach, wrap_angle};
 use crate::model::{FINGER_COUNT, GraspSpec, MAX_JOINTS, Model, Pose2};
 use crate::world::World;
 
@@ -136,22 +136,20 @@ pub fn execute_grasp(
             hand.max_approach_deviation_rad,
         );
         let c = contacts[i];
-        let start = c.tip_at_contact - c.normal * t.approach_clearance_m;
-        let unreachable = |what: &str, e: IkError| {
+        let plan = plan_approach(
+            &chain,
+            c.tip_at_contact,
+            c.normal,
+            t.approach_clearance_m,
+            t.approach_overtravel_m,
+        )
+        .map_err(|(what, e)| {
             Box::new(HoldReport::early(
                 Cause::Unreachable,
                 format!("{} {what}: {e}", finger.name),
             ))
-        };
-        let sol = chain
-            .inverse(start, c.normal, None)
-            .map_err(|e| unreachable("preshape", e))?;
-        let dir = Vector2::new(sol.distal_angle_rad.cos(), sol.distal_angle_rad.sin());
-        // The finger must be able to follow the approach line with its distal link fixed.
-        let end = c.tip_at_contact + c.normal * t.approach_overtravel_m;
-        chain
-            .inverse(end, dir, Some(&sol.angles))
-            .map_err(|e| unreachable("contact", e))?;
+        })?;
+        let sol = plan.preshape;
         preshape[i] = sol.angles;
         distal[i] = sol.distal_angle_rad;
         chains.push(chain);
@@ -165,9 +163,11 @@ pub fn execute_grasp(
     })?;
     let dt = world.dt_s();
     let forces: Vec<f64> = grasp.forces_n.clone().unwrap_or_else(|| {
-        balanced_normal_forces(&contacts, model.object.polygon_in_world().centroid(), r_tip)
-            .map(|f| f.iter().map(|x| x * t.squeeze_force_n).collect())
-            .unwrap_or_else(|| vec![t.squeeze_force_n; FINGER_COUNT])
+        let com = model.object.polygon_in_world().centroid();
+        squeeze_forces(&contacts, com, r_tip, model.object.friction)
+            .iter()
+            .map(|x| x * t.squeeze_force_n)
+            .collect()
     });
 
     let mut report = HoldReport::early(Cause::Held, String::new());
@@ -261,6 +261,7 @@ pub fn execute_grasp(
     // contact force (normal and friction) to the planned normal force, so servo
     // anisotropy does not turn into a sideways push.
     let mut command = [Vector2::zeros(); FINGER_COUNT];
+    let max_force = forces.iter().cloned().fold(0.0, f64::max);
     // Integral gain of the force loop, 1/s: settles within ~0.1 s, well inside the hold.
     let force_gain_per_s = 50.0;
     let mut targets = q_touch;
@@ -277,7 +278,9 @@ pub fn execute_grasp(
                 0.0
             };
             let mut u = command[i] + n * ff + (want - got) * (force_gain_per_s * dt);
-            let limit = 5.0 * forces[i];
+            // Bounded by the largest squeeze force, not this finger's own (possibly small)
+            // target: a finger that lost touch must be able to close the gap.
+            let limit = 5.0 * max_force;
             if u.norm() > limit {
                 u *= limit / u.norm();
             }
@@ -400,6 +403,62 @@ pub fn hold_test(model: &Model, grasped: Grasped, observer: &mut dyn TrialObserv
         ),
     };
     finish(report, &world, Some(&tracker), f)
+}
+
+/// Normal-force magnitudes (largest = 1) for the squeeze: an internal force, so the object
+/// stays in equilibrium without load, that leans on friction as little as possible.
+///
+/// The frictionless balance of the three normals when one exists; otherwise the planner's
+/// grip-force program (clarabel) at the smallest friction half-angle that admits a balance
+/// (found by bisection), with a 20 % margin below the real friction; equal forces when
+/// even the real friction admits none (the grasp is not force closure, and physics says so).
+fn squeeze_forces(
+    contacts: &[PlannedContact],
+    com: Point2<f64>,
+    r_tip: f64,
+    mu: f64,
+) -> [f64; FINGER_COUNT] {
+    if let Some(f) = balanced_normal_forces(contacts, com, r_tip) {
+        return f;
+    }
+    let pc: [crate::planner::Contact; FINGER_COUNT] = std::array::from_fn(|i| {
+        crate::planner::Contact::new(
+            contacts[i].tip_at_contact + contacts[i].normal * r_tip,
+            contacts[i].normal,
+        )
+    });
+    let grip = |alpha: f64| {
+        crate::planner::grip_forces(
+            &pc,
+            com,
+            alpha,
+            crate::planner::Wrench2::default(),
+            1.0,
+            crate::planner::GripObjective::SumSquaredNormal,
+        )
+        .ok()
+    };
+    let alpha_max = mu.atan();
+    if alpha_max <= 0.0 || grip(alpha_max).is_none() {
+        return [1.0; FINGER_COUNT];
+    }
+    let (mut lo, mut hi) = (0.0, alpha_max);
+    for _ in 0..30 {
+        let mid = 0.5 * (lo + hi);
+        if mid > 0.0 && grip(mid).is_some() {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let alpha = (hi * 1.2).min(alpha_max);
+    match grip(alpha) {
+        Some(g) => {
+            let max = g.normal_n.iter().cloned().fold(f64::MIN, f64::max);
+            g.normal_n.map(|f| f / max)
+        }
+        None => [1.0; FINGER_COUNT],
+    }
 }
 
 /// Normal-force magnitudes (largest = 1) that balance each other without friction, when the

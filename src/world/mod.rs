@@ -123,6 +123,14 @@ impl World {
         // lets the object creep sideways between the fingertips (measured: 3 mm in 0.2 s
         // under a 0.5 N load that friction should hold); with it, 0.01 mm.
         ip.friction_in_bias_pass = true;
+        // Contact recycling reuses a pair's contact geometry (frozen world-space anchors)
+        // while it moves less than a drift bound; under a squeeze that let the box turn
+        // 4° between two fingertips that had not moved (measured), so recompute every step.
+        ip.contact_recycling = false;
+        // Clustering merges the manifolds of a compound's convex pieces; the merged cluster
+        // did not report its impulses back per point (a fingertip on the junction of two
+        // pieces read 0 N while pushing), and tactile sensing needs per-point contacts.
+        ip.contact_clustering = false;
 
         // Object: one collider, convex or a compound of convex pieces (Hertel–Mehlhorn).
         let poly = &model.object.asset.polygon;

@@ -1,0 +1,99 @@
+//! The hand's answer to the planner: can the fingers reach a grasp, approach it along the
+//! contact normals, and do so without their fingertips colliding?
+
+use nalgebra::{Point2, Vector2};
+
+use super::kinematics::{FingerChain, IkError, IkSolution};
+use crate::model::{FINGER_COUNT, HandPlacement, Pose2};
+use crate::planner::{Contact, GraspFeasibility, RejectReason};
+
+/// The preshape of one finger and the distal angle it keeps along the approach line.
+#[derive(Debug, Clone, Copy)]
+pub struct ApproachPlan {
+    /// Joint angles at the preshape, `clearance` behind the contact.
+    pub preshape: IkSolution,
+}
+
+/// Plans one finger's approach: the fingertip centre starts `clearance_m` behind
+/// `tip_at_contact` (along −normal) and must be able to travel, with its distal link
+/// fixed, to `overtravel_m` past it. Errors say which end is out of reach.
+pub fn plan_approach(
+    chain: &FingerChain,
+    tip_at_contact: Point2<f64>,
+    normal: Vector2<f64>,
+    clearance_m: f64,
+    overtravel_m: f64,
+) -> Result<ApproachPlan, (&'static str, IkError)> {
+    let start = tip_at_contact - normal * clearance_m;
+    let sol = chain
+        .inverse(start, normal, None)
+        .map_err(|e| ("preshape", e))?;
+    let dir = Vector2::new(sol.distal_angle_rad.cos(), sol.distal_angle_rad.sin());
+    let end = tip_at_contact + normal * overtravel_m;
+    chain
+        .inverse(end, dir, Some(&sol.angles))
+        .map_err(|e| ("contact", e))?;
+    Ok(ApproachPlan { preshape: sol })
+}
+
+/// [`GraspFeasibility`] from the hand's inverse kinematics, for contacts given in a frame
+/// related to the world by `frame_in_world` (the world itself when planning from camera
+/// features, the object frame when planning from the asset polygon).
+#[derive(Debug, Clone)]
+pub struct HandFeasibility {
+    chains: Vec<FingerChain>,
+    frame_in_world: Pose2,
+    fingertip_radius_m: f64,
+    clearance_m: f64,
+    overtravel_m: f64,
+}
+
+impl HandFeasibility {
+    /// Builds the check for a placed hand and the approach distances of the trial protocol.
+    pub fn new(
+        hand: &HandPlacement,
+        frame_in_world: Pose2,
+        clearance_m: f64,
+        overtravel_m: f64,
+    ) -> Self {
+        let m = &hand.model;
+        Self {
+            chains: m
+                .fingers
+                .iter()
+                .map(|f| FingerChain::new(f, &hand.palm_pose, m.max_approach_deviation_rad))
+                .collect(),
+            frame_in_world,
+            fingertip_radius_m: m.fingertip_radius_m,
+            clearance_m,
+            overtravel_m,
+        }
+    }
+}
+
+impl GraspFeasibility for HandFeasibility {
+    fn check(&self, contacts: &[Contact; 3]) -> Result<(), RejectReason> {
+        let r = self.fingertip_radius_m;
+        let mut starts = [Point2::origin(); FINGER_COUNT];
+        let mut ends = [Point2::origin(); FINGER_COUNT];
+        for (i, c) in contacts.iter().enumerate() {
+            let n = self.frame_in_world.transform_vector(c.inward_normal);
+            let tip = self.frame_in_world.transform_point(c.fingertip_centre(r));
+            plan_approach(&self.chains[i], tip, n, self.clearance_m, self.overtravel_m)
+                .map_err(|_| RejectReason::Unreachable)?;
+            starts[i] = tip - n * self.clearance_m;
+            ends[i] = tip;
+        }
+        // Fingertip disks must not overlap at the preshape nor at the contact (the links
+        // are above the table and cannot collide).
+        for i in 0..FINGER_COUNT {
+            for j in (i + 1)..FINGER_COUNT {
+                if (starts[i] - starts[j]).norm() < 2.0 * r || (ends[i] - ends[j]).norm() < 2.0 * r
+                {
+                    return Err(RejectReason::Collision);
+                }
+            }
+        }
+        Ok(())
+    }
+}
