@@ -1,13 +1,15 @@
-//! The planner's force-closure prediction against the physical hold test, on every
-//! shipped object: the best grasps (predicted to hold) and sampled rejected grasps that
-//! are not force closure (predicted to fail). Prints the confusion matrix.
+//! The planner's analytic prediction against the physical hold test, on every shipped
+//! object: its best grasps and sampled rejected grasps that are not force closure. The
+//! prediction (`trial::predict_hold`) is force closure with ε·Σf covering the protocol's
+//! largest wrench; a grasp that is not force closure is predicted to fail. Prints the
+//! confusion matrix.
 
 mod common;
 
 use grasplab::model::Model;
 use grasplab::planner::RejectReason;
 use grasplab::trial::{
-    Cause, NoObserver, assign_fingers, grasp_from_world_contacts, plan_true_polygon,
+    Cause, NoObserver, assign_fingers, grasp_from_world_contacts, plan_true_polygon, predict_hold,
     run_hold_test, world_feasibility,
 };
 
@@ -43,7 +45,14 @@ fn planner_predictions_match_physical_outcomes() {
     let mut lines = Vec::new();
     let mut objects: Vec<String> = std::fs::read_dir(common::root().join("assets/objects"))
         .unwrap()
-        .map(|e| e.unwrap().path().file_stem().unwrap().to_string_lossy().into_owned())
+        .map(|e| {
+            e.unwrap()
+                .path()
+                .file_stem()
+                .unwrap()
+                .to_string_lossy()
+                .into_owned()
+        })
         .collect();
     objects.sort();
     for object in &objects {
@@ -51,20 +60,24 @@ fn planner_predictions_match_physical_outcomes() {
         let map = plan_true_polygon(&model).unwrap();
         let feas = world_feasibility(&model);
         let mut c = Confusion::default();
-        let mut run = |contacts: [grasplab::planner::Contact; 3], predicted_hold: bool, c: &mut Confusion| {
-            let grasp = grasp_from_world_contacts(&model, &contacts);
-            let r = run_hold_test(&model, &grasp, &mut NoObserver);
-            if matches!(r.cause, Cause::Unreachable | Cause::ApproachFailed | Cause::PhysicsError) {
-                c.not_executed += 1;
-                return;
-            }
-            if std::env::var("GL_VERBOSE").is_ok() && predicted_hold != r.held {
-                println!("  {} pred {predicted_hold}: {:?} {} forces {:?} contacts {:?}", model.object.asset.name, r.cause, r.detail, r.contact_force_n, grasp.contacts.iter().map(|c| (c.point.x*1e3, c.point.y*1e3, c.normal.x, c.normal.y)).collect::<Vec<_>>());
-            }
-            c.m[usize::from(!predicted_hold)][usize::from(!r.held)] += 1;
-        };
+        // `epsilon` is None for grasps that are not force closure.
+        let mut run =
+            |contacts: [grasplab::planner::Contact; 3], epsilon: Option<f64>, c: &mut Confusion| {
+                let grasp = grasp_from_world_contacts(&model, &contacts);
+                let r = run_hold_test(&model, &grasp, &mut NoObserver);
+                let total_n: f64 = r.squeeze_force_n.iter().sum();
+                let predicted_hold = epsilon.is_some_and(|e| predict_hold(e, total_n, &model));
+                if matches!(
+                    r.cause,
+                    Cause::Unreachable | Cause::ApproachFailed | Cause::PhysicsError
+                ) {
+                    c.not_executed += 1;
+                    return;
+                }
+                c.m[usize::from(!predicted_hold)][usize::from(!r.held)] += 1;
+            };
         for g in map.best_grasps().take(BEST_PER_OBJECT) {
-            run(map.grasp_contacts(g), true, &mut c);
+            run(map.grasp_contacts(g), Some(g.quality.epsilon), &mut c);
         }
         let mut tried = 0;
         for rej in map
@@ -78,11 +91,11 @@ fn planner_predictions_match_physical_outcomes() {
             let contacts = rej.contacts.map(|i| map.contact_points[i].contact);
             if let Some(ordered) = assign_fingers(&feas, contacts) {
                 tried += 1;
-                run(ordered, false, &mut c);
+                run(ordered, None, &mut c);
             }
         }
         lines.push(format!(
-            "{object:>10}: FC→held {} FC→failed {} notFC→held {} notFC→failed {} (not executed {})",
+            "{object:>10}: hold→held {} hold→failed {} fail→held {} fail→failed {} (not executed {})",
             c.m[0][0], c.m[0][1], c.m[1][0], c.m[1][1], c.not_executed
         ));
         for p in 0..2 {
@@ -96,7 +109,7 @@ fn planner_predictions_match_physical_outcomes() {
     let agree = total.m[0][0] + total.m[1][1];
     println!("per object:\n{}", lines.join("\n"));
     println!(
-        "confusion (rows predicted, columns physical):\n                 held  failed\n  force closure  {:>4}  {:>6}\n  not FC         {:>4}  {:>6}\n  agreement {agree}/{executed} = {:.1}%, not executed {}",
+        "confusion (rows predicted, columns physical):\n                   held  failed\n  predicted hold   {:>4}  {:>6}\n  predicted fail   {:>4}  {:>6}\n  agreement {agree}/{executed} = {:.1}%, not executed {}",
         total.m[0][0],
         total.m[0][1],
         total.m[1][0],
@@ -105,8 +118,14 @@ fn planner_predictions_match_physical_outcomes() {
         total.not_executed
     );
     // Both classes must be represented, or the agreement figure says nothing.
-    assert!(total.m[0][0] + total.m[0][1] >= 20, "too few force-closure trials");
-    assert!(total.m[1][0] + total.m[1][1] >= 10, "too few non-force-closure trials");
+    assert!(
+        total.m[0][0] + total.m[0][1] >= 20,
+        "too few predicted-hold trials"
+    );
+    assert!(
+        total.m[1][0] + total.m[1][1] >= 10,
+        "too few predicted-fail trials"
+    );
     assert!(
         agree as f64 >= 0.9 * executed as f64,
         "agreement {agree}/{executed} below 90%"

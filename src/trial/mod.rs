@@ -7,8 +7,10 @@ mod plan;
 pub use hold::{
     Grasped, NoObserver, Phase, TrialObserver, execute_grasp, hold_test, run_hold_test,
 };
-pub use plan::{assign_fingers, grasp_from_world_contacts, plan_true_polygon, world_feasibility};
 pub use outcome::{ApproachResult, Cause, Disturbance, DisturbanceResult, HoldReport};
+pub use plan::{
+    assign_fingers, grasp_from_world_contacts, plan_true_polygon, predict_hold, world_feasibility,
+};
 
 use serde::Serialize;
 use thiserror::Error;

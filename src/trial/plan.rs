@@ -66,3 +66,18 @@ pub fn assign_fingers(
         feasibility.check(&c).ok().map(|_| c)
     })
 }
+
+/// The analytic prediction of the hold test: a force-closure grasp with Ferrari–Canny
+/// ε (L1: the wrench ball, in (fx, fy, τ/ρ), that unit total normal force can resist)
+/// squeezed with a total normal force Σf resists every wrench of norm up to ε·Σf. The
+/// protocol's largest wrench has norm max(F_d, τ_d/ρ), so the grasp is predicted to hold
+/// iff it is force closure and ε·Σf reaches that norm. `epsilon` is 0 for a grasp that is
+/// not force closure.
+pub fn predict_hold(epsilon: f64, total_normal_n: f64, model: &Model) -> bool {
+    let rho = model.object.asset.polygon.radius_about_centroid_m();
+    let t = &model.trial;
+    let need = t
+        .disturbance_force_n
+        .max(t.disturbance_torque_nm / rho.max(1e-9));
+    epsilon > 0.0 && epsilon * total_normal_n >= need
+}
