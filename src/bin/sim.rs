@@ -30,22 +30,84 @@ struct Args {
     /// Override the scene's seed.
     #[arg(long)]
     seed: Option<u64>,
+    /// Plan only: print the grasp map (seed Table 1 layout) and write grasp_map.json;
+    /// when the scene gives a grasp, also report that grasp's force closure and quality.
+    #[arg(long)]
+    plan_only: bool,
+}
+
+fn plan_only(args: &Args, model: &Model, out: &mut impl std::io::Write) -> anyhow::Result<()> {
+    let map = grasplab::trial::plan_true_polygon(model)
+        .with_context(|| format!("planning {}", model.scene_path.display()))?;
+    writeln!(
+        out,
+        "{} (object {}): planned on the object's true polygon",
+        model.name, model.object.asset.name
+    )?;
+    write!(out, "{}", map.report())?;
+    if let Some(g) = &model.grasp {
+        let poly = model.object.polygon_in_world();
+        let pose = model.object.pose;
+        let contacts: [grasplab::planner::Contact; 3] = std::array::from_fn(|i| {
+            let c = g.contacts[i];
+            grasplab::planner::Contact::new(
+                pose.transform_point(c.point),
+                pose.transform_vector(c.normal),
+            )
+        });
+        let input = grasplab::planner::PlannerInput {
+            vertices: poly.vertices().to_vec(),
+            com: poly.centroid(),
+        };
+        let eval = grasplab::planner::evaluate_grasp(
+            &input,
+            &contacts,
+            &model.planner,
+            &grasplab::trial::world_feasibility(model),
+        )?;
+        let a = &eval.analysis;
+        writeln!(
+            out,
+            "scene grasp: force closure {} (geometric {}, wrench {}), epsilon {:.4}, feasible {}",
+            a.force_closure,
+            a.geometric,
+            a.wrench,
+            a.quality.as_ref().map_or(0.0, |q| q.epsilon),
+            eval.infeasible
+                .map_or("yes".to_string(), |r| format!("no ({})", r.as_str()))
+        )?;
+    }
+    let dir = out_dir(args, model);
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let path = dir.join("grasp_map.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&map)?)
+        .with_context(|| format!("writing {}", path.display()))?;
+    writeln!(out, "  grasp map: {}", path.display())?;
+    Ok(())
+}
+
+fn out_dir(args: &Args, model: &Model) -> PathBuf {
+    match &args.out {
+        Some(d) if args.scenes.len() == 1 => d.clone(),
+        Some(d) => d.join(&model.name),
+        None => PathBuf::from("out").join(&model.name),
+    }
 }
 
 fn run(args: &Args) -> anyhow::Result<()> {
     let mut out = std::io::stdout().lock();
     for scene in &args.scenes {
         let model = Model::load(scene)?;
+        if args.plan_only {
+            plan_only(args, &model, &mut out)?;
+            continue;
+        }
         let seed = args.seed.unwrap_or(model.seed);
         let start = std::time::Instant::now();
         let result = run_trial(&model, seed, &mut NoObserver)?;
         let wall = start.elapsed().as_secs_f64();
         write!(out, "{}", grasplab::report::trial_summary(&result))?;
-        let dir = match &args.out {
-            Some(d) if args.scenes.len() == 1 => d.clone(),
-            Some(d) => d.join(&model.name),
-            None => PathBuf::from("out").join(&model.name),
-        };
+        let dir = out_dir(args, &model);
         let path = grasplab::report::write_results(&dir, &model, std::slice::from_ref(&result))
             .with_context(|| format!("writing results for {}", scene.display()))?;
         writeln!(
