@@ -27,9 +27,10 @@ struct SceneFile {
     trial: TrialSection,
     #[serde(default)]
     grasp: Option<GraspSection>,
-    /// Grasp planner parameters; the fingertip radius always comes from the hand.
+    /// Grasp planner parameters; the fingertip radius always comes from the hand, and the
+    /// friction half-angle defaults to atan(object friction).
     #[serde(default)]
-    planner: Option<crate::planner::PlannerParams>,
+    planner: Option<toml::Table>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -386,13 +387,31 @@ impl Model {
             Some(g) => Some(validate_grasp(path, g, &object.asset.polygon)?),
             None => None,
         };
-        let mut planner = f.planner.unwrap_or_default();
-        planner.fingertip_radius_m = hand.model.fingertip_radius_m;
-        planner.validate().map_err(|e| ModelError::Invalid {
+        let planner_invalid = |reason: String| ModelError::Invalid {
             path: path.to_path_buf(),
             key: "planner".into(),
-            reason: e.to_string(),
-        })?;
+            reason,
+        };
+        let (mut planner, alpha_given) = match f.planner {
+            Some(tbl) => {
+                let given = tbl.contains_key("friction_half_angle_deg");
+                let p: crate::planner::PlannerParams =
+                    tbl.try_into().map_err(|e: toml::de::Error| {
+                        planner_invalid(e.message().trim().to_string())
+                    })?;
+                (p, given)
+            }
+            None => (crate::planner::PlannerParams::default(), false),
+        };
+        planner.fingertip_radius_m = hand.model.fingertip_radius_m;
+        if !alpha_given {
+            // Planner and physics agree by construction (μ = tan α); a frictionless object
+            // plans with a vanishing cone, which admits no force closure.
+            planner.friction_half_angle_deg = object.friction.atan().to_degrees().max(0.01);
+        }
+        planner
+            .validate()
+            .map_err(|e| planner_invalid(e.to_string()))?;
         let name = f.name.unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())

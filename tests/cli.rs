@@ -1,0 +1,73 @@
+//! The `sim` binary: exit codes, the summary, result files, `--plan-only`.
+
+mod common;
+
+use std::process::Command;
+
+fn sim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sim"))
+}
+
+#[test]
+fn default_scene_runs_and_writes_results_json() {
+    let out_dir = common::temp_dir("cli-default");
+    let out = sim()
+        .arg(common::root().join("scenes/default.toml"))
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("default (object box"), "{stdout}");
+    assert!(stdout.contains("results.json"), "{stdout}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("results.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["schema"], grasplab::report::RESULTS_SCHEMA);
+    assert_eq!(json["crate_version"], env!("CARGO_PKG_VERSION"));
+    let trial = &json["trials"][0];
+    assert!(trial["hold"]["held"].is_boolean());
+    assert!(trial["hold"]["cause"].is_string());
+    assert_eq!(trial["hold"]["disturbances"].as_array().unwrap().len(), 10);
+}
+
+#[test]
+fn bad_input_exits_non_zero_with_one_line_naming_the_file() {
+    let dir = common::temp_dir("cli-bad");
+    let scene = common::write(&dir, "broken.toml", "[object\nasset = 1\n");
+    let out = sim().arg(&scene).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("broken.toml:1:"), "{stderr}");
+}
+
+#[test]
+fn plan_only_prints_the_table_and_writes_the_grasp_map() {
+    let out_dir = common::temp_dir("cli-plan");
+    let out = sim()
+        .arg("--plan-only")
+        .arg(common::root().join("scenes/triangle.toml"))
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    for col in ["f1 f2 f3", "d1", "d2", "d3", "F x1", "F x2", "eps"] {
+        assert!(stdout.contains(col), "missing column {col}: {stdout}");
+    }
+    assert!(
+        stdout.contains("scene grasp: force closure true"),
+        "{stdout}"
+    );
+    let map: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("grasp_map.json")).unwrap())
+            .unwrap();
+    assert!(!map["selected"].as_array().unwrap().is_empty());
+}
