@@ -61,7 +61,7 @@ fn planner_predictions_match_physical_outcomes() {
         let feas = world_feasibility(&model);
         let mut c = Confusion::default();
         // `epsilon` is None for grasps that are not force closure.
-        let mut run =
+        let run =
             |contacts: [grasplab::planner::Contact; 3], epsilon: Option<f64>, c: &mut Confusion| {
                 let grasp = grasp_from_world_contacts(&model, &contacts);
                 let r = run_hold_test(&model, &grasp, &mut NoObserver);
