@@ -1,0 +1,138 @@
+//! Object outlines from image silhouettes, through the same vision code as camera frames.
+//!
+//! # Frame of the returned polygon
+//! Metres, origin at the silhouette's area centroid (so the polygon is ready to
+//! be a body's local shape), `x` along image columns and `y` *up* the image
+//! (rows reversed), counter-clockwise.
+//!
+//! # Reading the image
+//! If the image has an alpha channel that is not fully opaque, alpha is the
+//! silhouette (opaque = object). Otherwise the luma is thresholded with Otsu
+//! and the object is the class that does not dominate the image border (so
+//! dark-on-light and light-on-dark both work).
+
+use std::path::Path;
+
+use image::{DynamicImage, GrayImage};
+use nalgebra::{Point2, Vector2};
+use thiserror::Error;
+
+use super::features::{Extractor, Polarity, VisionError, VisionParams};
+use super::threshold::{histogram, otsu};
+use crate::camera::PixelMapping;
+use crate::geometry::{Polygon, PolygonError};
+
+/// Why a silhouette image did not give a polygon.
+#[derive(Debug, Error)]
+pub enum AssetError {
+    /// The file could not be read or decoded.
+    #[error("cannot read image {path}: {source}")]
+    Image {
+        /// The file.
+        path: String,
+        /// The decoder's error.
+        #[source]
+        source: image::ImageError,
+    },
+    /// The scale is not a positive finite number.
+    #[error("mm_per_px must be positive and finite, got {0}")]
+    InvalidScale(f64),
+    /// Vision found no usable object.
+    #[error(transparent)]
+    Vision(#[from] VisionError),
+    /// The silhouette touches the image border, so its outline is unknown there.
+    #[error("the silhouette touches the image border: the object is cut")]
+    CutByBorder,
+    /// The silhouette has holes, which a simple polygon cannot represent.
+    #[error("the silhouette has {count} hole(s); a simple polygon cannot represent them")]
+    HasHoles {
+        /// Number of holes.
+        count: usize,
+    },
+    /// Several separate silhouettes: which one is the object is ambiguous.
+    #[error("the image holds {count} separate silhouettes; expected one")]
+    SeveralBlobs {
+        /// Number of silhouettes (at least the minimum blob area).
+        count: usize,
+    },
+    /// The extracted vertices are not a valid simple polygon.
+    #[error("the extracted outline is not a valid polygon: {0}")]
+    Polygon(#[from] PolygonError),
+}
+
+/// Loads a PNG (or any format the image crate reads) silhouette at `mm_per_px`.
+pub fn polygon_from_png(path: impl AsRef<Path>, mm_per_px: f64) -> Result<Polygon, AssetError> {
+    let path = path.as_ref();
+    let img = image::open(path).map_err(|source| AssetError::Image {
+        path: path.display().to_string(),
+        source,
+    })?;
+    polygon_from_silhouette(&silhouette_grey(&img), mm_per_px)
+}
+
+/// The grey image vision should read: alpha if it carries the silhouette, else luma.
+fn silhouette_grey(img: &DynamicImage) -> GrayImage {
+    if img.color().has_alpha() {
+        let la = img.to_luma_alpha8();
+        if la.pixels().any(|p| p.0[1] < 255) {
+            let (w, h) = la.dimensions();
+            return GrayImage::from_fn(w, h, |x, y| image::Luma([la.get_pixel(x, y).0[1]]));
+        }
+    }
+    img.to_luma8()
+}
+
+/// A polygon (metres, centred on its centroid) from a grey silhouette image.
+pub fn polygon_from_silhouette(img: &GrayImage, mm_per_px: f64) -> Result<Polygon, AssetError> {
+    if !(mm_per_px.is_finite() && mm_per_px > 0.0) {
+        return Err(AssetError::InvalidScale(mm_per_px));
+    }
+    let (w, h) = img.dimensions();
+    let polarity = border_polarity(img);
+    let params = VisionParams {
+        polarity,
+        ..VisionParams::default()
+    };
+    let mapping = PixelMapping::new(w, h, mm_per_px * 1e-3, Point2::origin(), 0.0);
+    let v = Extractor::new().extract(img, &mapping, &params)?;
+    if v.notes.partial {
+        return Err(AssetError::CutByBorder);
+    }
+    if !v.notes.holes.is_empty() {
+        return Err(AssetError::HasHoles {
+            count: v.notes.holes.len(),
+        });
+    }
+    if !v.notes.other_blobs.is_empty() {
+        return Err(AssetError::SeveralBlobs {
+            count: v.notes.other_blobs.len() + 1,
+        });
+    }
+    let poly = v.polygon_world()?;
+    let c = poly.centroid();
+    Ok(poly.transformed(0.0, -Vector2::new(c.x, c.y)))
+}
+
+/// The object is the class that does not dominate the border: if the border is
+/// mostly above Otsu's threshold, the object is dark.
+fn border_polarity(img: &GrayImage) -> Polarity {
+    let mut hist = [0u32; 256];
+    histogram(img.as_raw(), &mut hist);
+    let Some(s) = otsu(&hist) else {
+        return Polarity::BrightObject;
+    };
+    let (w, h) = img.dimensions();
+    let mut above = 0u64;
+    let mut total = 0u64;
+    for (x, y, p) in img.enumerate_pixels() {
+        if x == 0 || y == 0 || x + 1 == w || y + 1 == h {
+            total += 1;
+            above += u64::from(p.0[0] > s.threshold);
+        }
+    }
+    if 2 * above > total {
+        Polarity::DarkObject
+    } else {
+        Polarity::BrightObject
+    }
+}
