@@ -17,8 +17,10 @@
 //! u  = width/2  + d.x / p
 //! v  = height/2 - d.y / p         world "up" (+y at theta = 0) is image rows going down
 //! ```
-//! The mapping is a similarity with a reflection, so a counter-clockwise world
-//! polygon appears clockwise on screen.
+//! The frame shows the table as a person looking down sees it (world `+y` up
+//! the screen at `theta = 0`), so shapes keep their handedness on screen; only
+//! the coordinates are reflected (a counter-clockwise world polygon has a
+//! negative shoelace area in `(u, v)`).
 //!
 //! # Calibration error
 //! The optional [`CalibrationError`] moves the *true* camera: its view centre is

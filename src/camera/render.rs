@@ -155,9 +155,23 @@ impl Renderer {
             *out = GrayImage::new(w, h);
         }
         let map = model.true_mapping();
-        self.rasterise(&map, scene);
-        self.compose(model);
+        let bbox = self.rasterise(&map, scene);
         let s = &model.sensor;
+        let analogue =
+            s.lighting_gradient_grey != 0.0 || s.blur_sigma_px >= 0.05 || s.noise_sigma_grey > 0.0;
+        if !analogue {
+            // Ideal sensor: compose straight into the 8-bit frame.
+            self.compose_u8(model, bbox, out.as_mut());
+            if s.salt_pepper_fraction > 0.0 {
+                salt_and_pepper(
+                    out.as_mut(),
+                    s.salt_pepper_fraction,
+                    stream_seed(seed, SALT_STREAM),
+                );
+            }
+            return Ok(());
+        }
+        self.compose(model, bbox);
         if s.lighting_gradient_grey != 0.0 {
             self.add_lighting(s.lighting_gradient_grey, s.lighting_direction_deg);
         }
@@ -167,8 +181,9 @@ impl Renderer {
         if s.noise_sigma_grey > 0.0 {
             self.add_noise(s.noise_sigma_grey as f32, stream_seed(seed, NOISE_STREAM));
         }
+        // Round half up by truncation after clamping: vectorises, unlike `f32::round`.
         for (o, &r) in out.as_mut().iter_mut().zip(&self.radiance) {
-            *o = r.round().clamp(0.0, 255.0) as u8;
+            *o = (r.clamp(0.0, 255.0) + 0.5) as u8;
         }
         if s.salt_pepper_fraction > 0.0 {
             salt_and_pepper(
@@ -180,14 +195,17 @@ impl Renderer {
         Ok(())
     }
 
-    /// Fills the object and finger coverage masks.
-    fn rasterise(&mut self, map: &PixelMapping, scene: &RenderScene) {
+    /// Fills the object and finger coverage masks; returns the pixel box
+    /// outside which both masks are empty.
+    fn rasterise(&mut self, map: &PixelMapping, scene: &RenderScene) -> PixelBox {
         self.object_mask.clear();
         self.finger_mask.clear();
+        let mut bbox = PixelBox::empty();
         let mut pb = self.builder.take().unwrap_or_default();
         for poly in &scene.objects {
             for (k, v) in poly.vertices().iter().enumerate() {
                 let q = map.world_to_px(*v);
+                bbox.add(q.x, q.y, 0.0);
                 if k == 0 {
                     pb.move_to(q.x as f32, q.y as f32);
                 } else {
@@ -201,6 +219,7 @@ impl Renderer {
         let px = 1.0 / map.pitch_m();
         for d in &scene.fingertips {
             let q = map.world_to_px(d.centre_m);
+            bbox.add(q.x, q.y, d.radius_m * px);
             pb.push_circle(q.x as f32, q.y as f32, (d.radius_m * px) as f32);
         }
         pb = fill_and_recycle(pb, &mut self.finger_mask);
@@ -208,6 +227,8 @@ impl Renderer {
             let a = map.world_to_px(c.a_m);
             let b = map.world_to_px(c.b_m);
             let r = (c.radius_m * px) as f32;
+            bbox.add(a.x, a.y, c.radius_m * px);
+            bbox.add(b.x, b.y, c.radius_m * px);
             if (a - b).norm() < 1e-3 {
                 pb.push_circle(a.x as f32, a.y as f32, r);
                 pb = fill_and_recycle(pb, &mut self.finger_mask);
@@ -237,25 +258,54 @@ impl Renderer {
             }
         }
         self.builder = Some(pb);
+        bbox.clip(self.width_px, self.height_px)
     }
 
     /// Radiance from coverage: background, objects over it, fingers over both.
-    fn compose(&mut self, model: &CameraModel) {
+    fn compose(&mut self, model: &CameraModel, bbox: PixelBox) {
         let i = &model.intensities;
         let bg = f32::from(i.background);
         let obj = f32::from(i.object);
         let fin = f32::from(i.fingers);
         let scale = 1.0 / 255.0;
-        for ((r, &co), &cf) in self
-            .radiance
-            .iter_mut()
-            .zip(self.object_mask.data())
-            .zip(self.finger_mask.data())
-        {
-            let co = f32::from(co) * scale;
-            let cf = f32::from(cf) * scale;
-            let base = bg + co * (obj - bg);
-            *r = base + cf * (fin - base);
+        self.radiance.fill(bg);
+        let w = self.width_px as usize;
+        for row in bbox.rows() {
+            let span = row * w + bbox.x0..row * w + bbox.x1;
+            for ((r, &co), &cf) in self.radiance[span.clone()]
+                .iter_mut()
+                .zip(&self.object_mask.data()[span.clone()])
+                .zip(&self.finger_mask.data()[span])
+            {
+                let co = f32::from(co) * scale;
+                let cf = f32::from(cf) * scale;
+                let base = bg + co * (obj - bg);
+                *r = base + cf * (fin - base);
+            }
+        }
+    }
+
+    /// The same composition, rounded straight into the 8-bit frame.
+    fn compose_u8(&self, model: &CameraModel, bbox: PixelBox, out: &mut [u8]) {
+        let i = &model.intensities;
+        let bg = f32::from(i.background);
+        let obj = f32::from(i.object);
+        let fin = f32::from(i.fingers);
+        let scale = 1.0 / 255.0;
+        out.fill(i.background);
+        let w = self.width_px as usize;
+        for row in bbox.rows() {
+            let span = row * w + bbox.x0..row * w + bbox.x1;
+            for ((o, &co), &cf) in out[span.clone()]
+                .iter_mut()
+                .zip(&self.object_mask.data()[span.clone()])
+                .zip(&self.finger_mask.data()[span])
+            {
+                let co = f32::from(co) * scale;
+                let cf = f32::from(cf) * scale;
+                let base = bg + co * (obj - bg);
+                *o = ((base + cf * (fin - base)).clamp(0.0, 255.0) + 0.5) as u8;
+            }
         }
     }
 
@@ -331,6 +381,56 @@ impl Renderer {
         let n = self.gauss.sample4(&mut rng);
         for (r, z) in rest.iter_mut().zip(n) {
             *r += sigma * z;
+        }
+    }
+}
+
+/// A pixel box `[x0, x1) x [y0, y1)`, possibly empty.
+#[derive(Debug, Clone, Copy)]
+struct PixelBox {
+    x0: usize,
+    x1: usize,
+    y0: usize,
+    y1: usize,
+    lo: (f64, f64),
+    hi: (f64, f64),
+}
+
+impl PixelBox {
+    fn empty() -> Self {
+        Self {
+            x0: 0,
+            x1: 0,
+            y0: 0,
+            y1: 0,
+            lo: (f64::INFINITY, f64::INFINITY),
+            hi: (f64::NEG_INFINITY, f64::NEG_INFINITY),
+        }
+    }
+
+    fn add(&mut self, x: f64, y: f64, r: f64) {
+        self.lo = (self.lo.0.min(x - r), self.lo.1.min(y - r));
+        self.hi = (self.hi.0.max(x + r), self.hi.1.max(y + r));
+    }
+
+    /// Whole pixels touched, one pixel of margin for anti-aliasing, inside the frame.
+    fn clip(mut self, w: u32, h: u32) -> Self {
+        if self.lo.0 > self.hi.0 {
+            return self;
+        }
+        let c = |v: f64, n: u32| v.clamp(0.0, f64::from(n)) as usize;
+        self.x0 = c(self.lo.0.floor() - 1.0, w);
+        self.x1 = c(self.hi.0.ceil() + 1.0, w);
+        self.y0 = c(self.lo.1.floor() - 1.0, h);
+        self.y1 = c(self.hi.1.ceil() + 1.0, h);
+        self
+    }
+
+    fn rows(&self) -> std::ops::Range<usize> {
+        if self.x0 < self.x1 {
+            self.y0..self.y1
+        } else {
+            0..0
         }
     }
 }

@@ -67,25 +67,53 @@ impl Moments {
         }
     }
 
+    /// Central second moments (a = Sxx, b = Sxy, c = Syy) about the mean.
+    #[inline]
+    fn central(&self) -> (f64, f64, f64, f64, f64) {
+        let (mx, my) = (self.sx / self.n, self.sy / self.n);
+        let a = self.sxx - self.n * mx * mx;
+        let b = self.sxy - self.n * mx * my;
+        let c = self.syy - self.n * my * my;
+        (mx, my, a, b, c)
+    }
+
+    /// Sum of squared perpendicular residuals of the TLS line (its smallest
+    /// scatter eigenvalue); no line needs to be built.
+    #[inline]
+    fn sse(&self) -> f64 {
+        if self.n < 2.0 {
+            return 0.0;
+        }
+        let (_, _, a, b, c) = self.central();
+        (0.5 * (a + c) - (0.25 * (a - c) * (a - c) + b * b).sqrt()).max(0.0)
+    }
+
     /// The TLS line; `along` orients the direction (the contour's travel).
     fn line(&self, origin: Point2<f64>, along: Vector2<f64>) -> Option<Line> {
         if self.n < 2.0 {
             return None;
         }
-        let (mx, my) = (self.sx / self.n, self.sy / self.n);
-        let a = self.sxx - self.n * mx * mx;
-        let b = self.sxy - self.n * mx * my;
-        let c = self.syy - self.n * my * my;
+        let (mx, my, a, b, c) = self.central();
         if a + c <= 1e-18 {
             return None;
         }
-        let theta = 0.5 * (2.0 * b).atan2(a - c);
-        let mut dir = Vector2::new(theta.cos(), theta.sin());
+        let root = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+        let half = 0.5 * (a + c);
+        let lambda_max = half + root;
+        // Major eigenvector of [[a, b], [b, c]]: take the better conditioned of
+        // its two expressions (no trigonometry on this hot path).
+        let v1 = Vector2::new(b, lambda_max - a);
+        let v2 = Vector2::new(lambda_max - c, b);
+        let v = if v1.norm_squared() >= v2.norm_squared() {
+            v1
+        } else {
+            v2
+        };
+        let mut dir = v.try_normalize(1e-300).unwrap_or(Vector2::x());
         if dir.dot(&along) < 0.0 {
             dir = -dir;
         }
-        let half = 0.5 * (a + c);
-        let lambda_min = (half - (0.25 * (a - c) * (a - c) + b * b).sqrt()).max(0.0);
+        let lambda_min = (half - root).max(0.0);
         Some(Line {
             point: Point2::new(mx + origin.x, my + origin.y),
             dir,
@@ -185,6 +213,12 @@ impl Approximator {
         m.line(self.origin, along)
     }
 
+    /// Squared TLS residuals and point count over `i..=j`, from the prefix sums alone.
+    fn sse(&self, i: usize, j: usize) -> (f64, f64) {
+        let m = self.prefix[j + 1].sub(&self.prefix[i]);
+        (m.sse(), m.n)
+    }
+
     fn max_residual(pts: &[Point2<f64>], line: &Line, i: usize, j: usize) -> f64 {
         let n = pts.len();
         (i..=j)
@@ -264,6 +298,12 @@ impl Approximator {
                 } else {
                     self.seg_end(k, n)
                 };
+                // The largest residual is at least the RMS one: skip the scan
+                // when the RMS alone already rules the merge out.
+                let (sse, count) = self.sse(s, e);
+                if sse > tol * tol * count {
+                    continue;
+                }
                 let Some(line) = self.fit(pts, s, e) else {
                     continue;
                 };
@@ -304,12 +344,7 @@ impl Approximator {
             };
             let lo = b - REACH.min((b - prev).saturating_sub(1) / 2);
             let hi = b + REACH.min((next - b).saturating_sub(1) / 2);
-            let cost = |c: usize| match (self.fit(pts, prev, c), self.fit(pts, c, next)) {
-                (Some(a), Some(z)) => {
-                    a.rms_px * a.rms_px * a.count as f64 + z.rms_px * z.rms_px * z.count as f64
-                }
-                _ => f64::INFINITY,
-            };
+            let cost = |c: usize| self.sse(prev, c).0 + self.sse(c, next).0;
             let mut best = (b, cost(b));
             for c in lo..=hi {
                 let v = cost(c);

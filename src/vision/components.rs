@@ -131,8 +131,10 @@ fn link_rows(
 }
 
 impl Components {
-    /// Labels `pixels` (row-major `width` x `height`); `is_fg(v)` classifies a grey level.
-    pub fn label(&mut self, pixels: &[u8], width: u32, height: u32, fg_lut: &[bool; 256]) {
+    /// Labels `pixels` (row-major `width` x `height`): foreground is `v > threshold`
+    /// when `bright`, else `v <= threshold`.
+    pub fn label(&mut self, pixels: &[u8], width: u32, height: u32, threshold: u8, bright: bool) {
+        let class_of = Classes { threshold, bright };
         self.fg_runs.clear();
         self.bg_runs.clear();
         self.fg_parent.clear();
@@ -147,11 +149,8 @@ impl Components {
             self.fg_row_start.push(fg0 as u32);
             let mut i = 0usize;
             while i < w {
-                let class = fg_lut[row[i] as usize];
-                let mut k = i + 1;
-                while k < w && fg_lut[row[k] as usize] == class {
-                    k += 1;
-                }
+                let class = class_of.fg(row[i]);
+                let k = run_end(row, i + 1, class, &class_of);
                 let run = Run {
                     row: j as u32,
                     start: i as u32,
@@ -228,6 +227,40 @@ impl Components {
         let r = self.fg_runs[self.blobs[blob].first_run];
         (r.start, r.row)
     }
+}
+
+/// Threshold classification of grey levels.
+#[derive(Clone, Copy)]
+struct Classes {
+    threshold: u8,
+    bright: bool,
+}
+
+impl Classes {
+    #[inline]
+    fn fg(&self, v: u8) -> bool {
+        (v > self.threshold) == self.bright
+    }
+}
+
+/// End of the run of `class` pixels starting before `from`. Whole 16-pixel
+/// blocks of one class are skipped with a branch-free (vectorisable) test:
+/// a frame is mostly one long background run per row.
+#[inline]
+fn run_end(row: &[u8], from: usize, class: bool, c: &Classes) -> usize {
+    let mut k = from;
+    while k + 16 <= row.len() {
+        let block = &row[k..k + 16];
+        if block.iter().fold(true, |all, &v| all & (c.fg(v) == class)) {
+            k += 16;
+        } else {
+            break;
+        }
+    }
+    while k < row.len() && c.fg(row[k]) == class {
+        k += 1;
+    }
+    k
 }
 
 /// Resolves run roots into regions numbered in raster order and accumulates their statistics.

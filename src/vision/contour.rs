@@ -6,9 +6,9 @@
 //! form of Moore-neighbour tracing). Starting on the top edge of the blob's
 //! top-left pixel and keeping the blob on the right, every step is one crack;
 //! the walk ends when it returns to the first crack in the first direction, so
-//! Jacob's stopping problem of pixel-based Moore tracing does not arise. On
-//! screen (rows down) the walk is clockwise; in the world (y up) it is
-//! counter-clockwise.
+//! Jacob's stopping problem of pixel-based Moore tracing does not arise. The
+//! walk is clockwise as seen from above (on screen and in the world); the
+//! feature stage reverses it into the world's counter-clockwise convention.
 //!
 //! # Sub-pixel points
 //! For a straight edge and area-coverage anti-aliasing, the summed coverage of

@@ -272,7 +272,8 @@ pub struct SegmentParams {
     pub length_px: f64,
     /// Length, metres.
     pub length_m: f64,
-    /// Direction angle in the image, `atan2(dv, du)` (rows down, so clockwise on screen), radians.
+    /// Direction angle in pixel coordinates, `atan2(dv, du)` (rows down: a
+    /// positive angle turns clockwise on screen), radians.
     pub orientation_px_rad: f64,
     /// Direction angle in the world, counter-clockwise from `+x`, radians.
     pub orientation_world_rad: f64,
@@ -360,7 +361,10 @@ pub struct FrameNotes {
 
 /// The visual features V = {vlist, slist, llist, com} of seed eq. (4), plus the contour.
 ///
-/// Vertices run clockwise on screen, i.e. counter-clockwise in the world.
+/// Vertices run counter-clockwise in the world (the [`Polygon`] convention).
+/// The frame shows the table as seen from above, so they also run
+/// counter-clockwise on screen; in pixel coordinates (rows down) their
+/// shoelace area is negative.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VisualFeatures {
     /// Vertices, in contour order.
@@ -379,6 +383,9 @@ pub struct VisualFeatures {
 
 impl VisualFeatures {
     /// The vertices as a world polygon (metres, counter-clockwise).
+    ///
+    /// Fails if the outline self-intersects (possible for a badly cut or very
+    /// noisy blob) or is degenerate.
     pub fn polygon_world(&self) -> Result<Polygon, PolygonError> {
         Polygon::new(self.vlist.iter().map(|v| v.world_m).collect())
     }
@@ -446,7 +453,7 @@ impl Extractor {
         for (v, fg) in lut.iter_mut().enumerate() {
             *fg = (v > stats.threshold as usize) == bright;
         }
-        self.components.label(pixels, w, h, &lut);
+        self.components.label(pixels, w, h, stats.threshold, bright);
         let blobs = &self.components.blobs;
         if blobs.is_empty() {
             return Err(VisionError::NoObject {
@@ -632,6 +639,8 @@ impl Extractor {
         }
     }
 
+    /// Builds V in world counter-clockwise order: the tracer walks the other
+    /// way, so vertices, segments and contour points are reversed here.
     fn assemble(
         &self,
         mapping: &PixelMapping,
@@ -642,11 +651,16 @@ impl Extractor {
         let m = ap.vertices.len();
         let n = self.contour.len();
         let pitch = mapping.pitch_m();
+        // Output vertex i is traced vertex (m - i) % m; output segment i (from
+        // output vertex i to i + 1) is traced segment (m - i - 1) % m run backwards.
+        let traced_vertex = |i: usize| (m - i) % m;
+        let traced_segment = |i: usize| (m - i - 1) % m;
         let vlist: Vec<Vertex> = (0..m)
-            .map(|k| {
+            .map(|i| {
+                let k = traced_vertex(i);
                 let a = ap.lines[(k + m - 1) % m].dir;
                 let b = ap.lines[k].dir;
-                // Rows-down frame, clockwise walk: a convex turn has a positive cross product.
+                // Rows-down frame, traced (clockwise) walk: a convex turn has a positive cross product.
                 let turn = a.perp(&b).atan2(a.dot(&b));
                 Vertex {
                     px: ap.vertices[k],
@@ -657,30 +671,32 @@ impl Extractor {
             .collect();
         let mut slist = Vec::with_capacity(m);
         let mut llist = Vec::with_capacity(m);
-        for k in 0..m {
+        for i in 0..m {
+            let k = traced_segment(i);
             let line: &Line = &ap.lines[k];
             let (s, e) = (ap.breaks[k], ap.breaks[(k + 1) % m]);
             let span = (e + n - s) % n;
             let border = (0..=span)
-                .filter(|&i| self.contour[(s + i) % n].on_frame_border)
+                .filter(|&t| self.contour[(s + t) % n].on_frame_border)
                 .count();
             slist.push(Segment {
-                start: k,
-                end: (k + 1) % m,
+                start: i,
+                end: (i + 1) % m,
                 fit_rms_px: line.rms_px,
                 fit_points: line.count,
                 on_frame_border: 2 * border > span + 1,
             });
-            let (pa, pb) = (vlist[k].px, vlist[(k + 1) % m].px);
+            let (pa, pb) = (vlist[i].px, vlist[(i + 1) % m].px);
             let d = pb - pa;
             let length_px = d.norm();
             let dir = if length_px > 1e-12 {
                 d / length_px
             } else {
-                line.dir
+                -line.dir
             };
-            // Blob on the right of the walk; with rows down "right" is (-dy, dx).
-            let inward_px = Vector2::new(-dir.y, dir.x);
+            // Counter-clockwise as seen from above, the object is on the left;
+            // with rows down that is (dy, -dx) in pixel coordinates.
+            let inward_px = Vector2::new(dir.y, -dir.x);
             let dir_w = mapping.px_vector_to_world(dir).normalize();
             let inward_w = mapping.px_vector_to_world(inward_px).normalize();
             let com_distance_px = inward_px.dot(&(com.px - pa));
@@ -700,7 +716,7 @@ impl Extractor {
             slist,
             llist,
             com,
-            contour_px: self.contour.clone(),
+            contour_px: self.contour.iter().rev().copied().collect(),
             notes,
         }
     }
