@@ -80,7 +80,8 @@ fn toml_fills_defaults_and_rejects_unknown_fields() {
 
 #[test]
 fn validate_names_the_bad_field() {
-    let cases: Vec<(&str, Box<dyn Fn(&mut CameraModel)>)> = vec![
+    type Edit = Box<dyn Fn(&mut CameraModel)>;
+    let cases: Vec<(&str, Edit)> = vec![
         ("width_px", Box::new(|m| m.width_px = 0)),
         ("height_px", Box::new(|m| m.height_px = 100_000)),
         ("pixel_pitch_mm", Box::new(|m| m.pixel_pitch_mm = -0.1)),
@@ -171,12 +172,14 @@ fn mapping_conventions() {
 
 #[test]
 fn calibration_error_moves_the_true_camera_only() {
-    let mut m = CameraModel::default();
-    m.calibration_error = Some(CalibrationError {
-        dx_mm: 2.0,
-        dy_mm: -1.0,
-        dtheta_deg: 0.0,
-    });
+    let mut m = CameraModel {
+        calibration_error: Some(CalibrationError {
+            dx_mm: 2.0,
+            dy_mm: -1.0,
+            dtheta_deg: 0.0,
+        }),
+        ..CameraModel::default()
+    };
     let p = Point2::new(0.01, 0.02);
     // A camera shifted by d sees P where a nominal camera sees P - d.
     let seen = m.px_to_world(m.world_to_px_true(p));

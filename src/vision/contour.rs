@@ -233,10 +233,25 @@ impl Tracer {
             // Strip axis from the object pixel to the background pixel, and across it.
             let (sx, sy) = (bx - fx, by - fy);
             let (qx, qy) = (sy.abs(), sx.abs());
-            if check && !clean_strip(grey, (fx, fy), (bx, by), (sx, sy), (qx, qy)) {
-                continue;
-            }
-            let offset = strip_offset(grey, (fx, fy), (bx, by), (sx, sy), (qx, qy));
+            let reach = HALF_WINDOW + 2;
+            let interior = fx.min(bx) >= reach
+                && fy.min(by) >= reach
+                && fx.max(bx) < grey.w - reach
+                && fy.max(by) < grey.h - reach;
+            let offset = if interior {
+                // Every pixel the strip reads is inside the frame: flat indexing.
+                let ds = (sy * grey.w + sx) as isize;
+                let dq = (qy * grey.w + qx) as isize;
+                match interior_strip(grey, (fy * grey.w + fx) as isize, ds, dq, check) {
+                    Some(o) => o,
+                    None => continue,
+                }
+            } else {
+                if check && !clean_strip(grey, (fx, fy), (bx, by), (sx, sy), (qx, qy)) {
+                    continue;
+                }
+                strip_offset(grey, (fx, fy), (bx, by), (sx, sy), (qx, qy))
+            };
             // Crack midpoint on the strip's centre line, moved along the strip.
             let cx = f64::from(fx) + 0.5 + 0.5 * f64::from(sx);
             let cy = f64::from(fy) + 0.5 + 0.5 * f64::from(sy);
@@ -317,6 +332,46 @@ fn clean_strip(
         }
     }
     true
+}
+
+/// [`clean_strip`] and [`strip_offset`] for a strip well inside the frame:
+/// `f` is the object pixel's index, `ds` the index step along the strip
+/// (towards the background pixel `f + ds`), `dq` the step across it.
+#[inline]
+fn interior_strip(g: &GreyView<'_>, f: isize, ds: isize, dq: isize, check: bool) -> Option<f64> {
+    let px = |i: isize| g.pixels[i as usize];
+    let b = f + ds;
+    if check {
+        for k in 1..HALF_WINDOW as isize {
+            if g.mask[(f - k * ds) as usize] == 0 || g.fg_lut[px(b + k * ds) as usize] {
+                return None;
+            }
+        }
+    }
+    let (mut lvl_obj, mut lvl_bg) = (0u32, 0u32);
+    for k in HALF_WINDOW as isize..=HALF_WINDOW as isize + 1 {
+        for j in -1..=1 {
+            let (io, ib) = (f - k * ds + j * dq, b + k * ds + j * dq);
+            if check && (g.mask[io as usize] == 0 || g.fg_lut[px(ib) as usize]) {
+                return None;
+            }
+            lvl_obj += u32::from(px(io));
+            lvl_bg += u32::from(px(ib));
+        }
+    }
+    let (mut obj, mut bgd) = (f64::from(lvl_obj) / 6.0, f64::from(lvl_bg) / 6.0);
+    let global = g.level_object - g.level_background;
+    if (obj - bgd) * global.signum() < 0.5 * global.abs() {
+        obj = g.level_object;
+        bgd = g.level_background;
+    }
+    let inv = 1.0 / (obj - bgd);
+    let mut sum = 0.0;
+    for k in 0..HALF_WINDOW as isize {
+        sum += ((f64::from(px(f - k * ds)) - bgd) * inv).clamp(-0.25, 1.25);
+        sum += ((f64::from(px(b + k * ds)) - bgd) * inv).clamp(-0.25, 1.25);
+    }
+    Some(sum - f64::from(HALF_WINDOW))
 }
 
 /// Edge offset from the crack along `s` (towards the background), pixels:

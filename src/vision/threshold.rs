@@ -90,9 +90,9 @@ pub fn otsu(hist: &Histogram) -> Option<ThresholdStats> {
     let (mut w0, mut s0) = (0.0, 0.0);
     let mut best = -1.0;
     let (mut first, mut last) = (0usize, 0usize);
-    for t in 0..255 {
-        w0 += f64::from(hist[t]);
-        s0 += t as f64 * f64::from(hist[t]);
+    for (t, &count) in hist.iter().enumerate().take(255) {
+        w0 += f64::from(count);
+        s0 += t as f64 * f64::from(count);
         let w1 = total - w0;
         if w0 == 0.0 || w1 == 0.0 {
             continue;
