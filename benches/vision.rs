@@ -4,7 +4,10 @@
 //! render, features and both (clean and with σ = 8 noise), their ratio to the
 //! 200 µs target, and their ratio to a baseline measured in the same run (one
 //! histogram pass over the frame, the least any vision must do), so that a
-//! slow or busy machine shows up in the baseline too.
+//! slow or busy machine shows up in the baseline too. The summary interleaves
+//! all stages in short blocks and reports the median over every run and the
+//! median of the quietest block, since other jobs on a shared 2-core machine
+//! come in bursts.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -50,19 +53,41 @@ fn noisy(model: &CameraModel) -> CameraModel {
     m
 }
 
-fn median_us(reps: usize, mut f: impl FnMut()) -> f64 {
-    for _ in 0..reps / 10 {
-        f();
+/// Microseconds of one call of `f`.
+fn time_us(f: &mut dyn FnMut()) -> f64 {
+    let s = Instant::now();
+    f();
+    s.elapsed().as_secs_f64() * 1e6
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Runs every stage `per_block` times in turn, `blocks` times; returns per
+/// stage (median over all runs, median of the quietest block).
+fn interleaved(
+    stages: &mut [&mut dyn FnMut()],
+    blocks: usize,
+    per_block: usize,
+) -> Vec<(f64, f64)> {
+    let mut all: Vec<Vec<f64>> = vec![Vec::new(); stages.len()];
+    let mut quiet = vec![f64::INFINITY; stages.len()];
+    for _ in 0..blocks {
+        for (k, f) in stages.iter_mut().enumerate() {
+            for _ in 0..per_block / 10 {
+                f();
+            }
+            let mut t: Vec<f64> = (0..per_block).map(|_| time_us(*f)).collect();
+            quiet[k] = quiet[k].min(median(&mut t));
+            all[k].extend(t);
+        }
     }
-    let mut t: Vec<f64> = (0..reps)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed().as_secs_f64() * 1e6
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[reps / 2]
+    all.iter_mut()
+        .zip(quiet)
+        .map(|(a, q)| (median(a), q))
+        .collect()
 }
 
 fn criterion_benches(c: &mut Criterion) {
@@ -108,32 +133,64 @@ fn summary() {
     let scene = scene();
     let params = VisionParams::default();
     let mapping = clean.nominal_mapping();
-    let mut renderer = Renderer::new(&clean).unwrap();
-    let mut extractor = Extractor::new();
-    let mut frame = GrayImage::new(clean.width_px, clean.height_px);
-    let mut hist = [0u32; 256];
-    let reps = 3000;
-    renderer.render(&clean, &scene, 1, &mut frame).unwrap();
-    let baseline = median_us(reps, || histogram(black_box(frame.as_raw()), &mut hist));
-    println!("\nvision bench summary (medians of {reps} runs, 176x144 frame)");
-    println!("  baseline (one histogram pass): {baseline:8.2} µs");
-    for (name, model) in [("clean", &clean), ("noise σ=8", &noisy)] {
-        let render = median_us(reps, || {
+    let (blocks, per_block) = (20, 150);
+    println!(
+        "\nvision bench summary (176x144 frame; median of all {} runs / of the quietest block of {per_block})",
+        blocks * per_block
+    );
+    let mut rows = Vec::new();
+    // The baseline always reads the same (clean) frame, so both rows share one yardstick.
+    let mut reference = GrayImage::new(clean.width_px, clean.height_px);
+    Renderer::new(&clean)
+        .unwrap()
+        .render(&clean, &scene, 1, &mut reference)
+        .unwrap();
+    for model in [&clean, &noisy] {
+        let mut renderer = Renderer::new(model).unwrap();
+        let mut extractor = Extractor::new();
+        let mut frame = GrayImage::new(clean.width_px, clean.height_px);
+        let mut still = GrayImage::new(clean.width_px, clean.height_px);
+        renderer.render(model, &scene, 1, &mut still).unwrap();
+        let mut hist = [0u32; 256];
+        let (r1, r2, r3) = (
+            std::cell::RefCell::new(Renderer::new(model).unwrap()),
+            std::cell::RefCell::new(Extractor::new()),
+            std::cell::RefCell::new(GrayImage::new(1, 1)),
+        );
+        let mut baseline = || histogram(black_box(reference.as_raw()), &mut hist);
+        let mut render = || {
+            r1.borrow_mut()
+                .render(model, &scene, 1, &mut r3.borrow_mut())
+                .unwrap();
+        };
+        let mut features = || {
+            black_box(r2.borrow_mut().extract(&still, &mapping, &params).unwrap());
+        };
+        let mut both = || {
             renderer.render(model, &scene, 1, &mut frame).unwrap();
-        });
-        renderer.render(model, &scene, 1, &mut frame).unwrap();
-        let features = median_us(reps, || {
             black_box(extractor.extract(&frame, &mapping, &params).unwrap());
-        });
-        let both = median_us(reps, || {
-            renderer.render(model, &scene, 1, &mut frame).unwrap();
-            black_box(extractor.extract(&frame, &mapping, &params).unwrap());
-        });
+        };
+        rows.push(interleaved(
+            &mut [&mut baseline, &mut render, &mut features, &mut both],
+            blocks,
+            per_block,
+        ));
+    }
+    for (name, r) in ["clean", "noise σ=8"].iter().zip(&rows) {
+        let [base, render, features, both] = [r[0], r[1], r[2], r[3]];
         println!(
-            "  {name:10} render {render:7.1} µs   features {features:7.1} µs   both {both:7.1} µs \
-             = {:.2} x target ({TARGET_US} µs), {:.0} x baseline",
-            both / TARGET_US,
-            both / baseline
+            "  {name:10} render {:6.1} / {:6.1} µs   features {:6.1} / {:6.1} µs   both {:6.1} / {:6.1} µs",
+            render.0, render.1, features.0, features.1, both.0, both.1
+        );
+        println!(
+            "  {:10} both = {:.2} / {:.2} x target ({TARGET_US} µs); baseline {:.1} / {:.1} µs, both = {:.1} / {:.1} x baseline",
+            "",
+            both.0 / TARGET_US,
+            both.1 / TARGET_US,
+            base.0,
+            base.1,
+            both.0 / base.0,
+            both.1 / base.1
         );
     }
 }

@@ -84,7 +84,6 @@ pub struct Renderer {
     scratch: Vec<f32>,
     kernel: Vec<f32>,
     kernel_sigma_px: f64,
-    gauss: GaussianTable,
     builder: Option<PathBuilder>,
 }
 
@@ -119,7 +118,6 @@ impl Renderer {
             scratch: vec![0.0; n],
             kernel: Vec::new(),
             kernel_sigma_px: 0.0,
-            gauss: GaussianTable::new(),
             builder: Some(PathBuilder::new()),
         })
     }
@@ -369,16 +367,17 @@ impl Renderer {
     }
 
     fn add_noise(&mut self, sigma: f32, seed: u64) {
+        let gauss = GaussianTable::shared();
         let mut rng = SplitMix64::new(seed);
         let mut chunks = self.radiance.chunks_exact_mut(4);
         for c in &mut chunks {
-            let n = self.gauss.sample4(&mut rng);
+            let n = gauss.sample4(&mut rng);
             for (r, z) in c.iter_mut().zip(n) {
                 *r += sigma * z;
             }
         }
         let rest = chunks.into_remainder();
-        let n = self.gauss.sample4(&mut rng);
+        let n = gauss.sample4(&mut rng);
         for (r, z) in rest.iter_mut().zip(n) {
             *r += sigma * z;
         }

@@ -2,10 +2,14 @@
 //!
 //! SplitMix64 (Steele, Lea, Flood 2014) passes BigCrush, needs one `u64` of
 //! state and is fully determined by its seed. Gaussian samples come from an
-//! inverse-CDF table: one `u64` yields four samples, which is several times
-//! cheaper than Box–Muller's log + sin/cos per pair and matters at 25 k pixels
-//! per frame. The table resolves quantiles to 1/65536 (tails cut at about
-//! ±4.2 σ), far finer than the 8-bit quantisation that follows.
+//! inverse-CDF table indexed by 16 random bits: one `u64` yields four samples
+//! with one table load each, several times cheaper than Box–Muller's log and
+//! sin/cos per pair, which matters at 25 k pixels per frame. The table holds
+//! the 65 536 quantile midpoints Φ⁻¹((k + ½) / 65536): a discrete distribution
+//! with the normal's variance to 2·10⁻⁴ and tails cut at ±4.3 σ, far finer than
+//! the 8-bit quantisation that follows. It is built once per process.
+
+use std::sync::OnceLock;
 
 /// SplitMix64 pseudo-random generator.
 #[derive(Debug, Clone)]
@@ -36,44 +40,32 @@ impl SplitMix64 {
     }
 }
 
-const TABLE_BITS: u32 = 11;
-const TABLE_LEN: usize = 1 << TABLE_BITS;
-const FRAC_BITS: u32 = 16 - TABLE_BITS;
+const TABLE_LEN: usize = 1 << 16;
 
-/// Standard-normal sampler by table lookup with linear interpolation.
-#[derive(Debug, Clone)]
+/// Standard-normal sampler by table lookup (see the module docs).
+#[derive(Debug)]
 pub struct GaussianTable {
-    /// `quantile[k] = Φ⁻¹(k / TABLE_LEN)`, ends clamped to the 16-bit resolution.
-    quantile: Vec<f32>,
+    quantile: Box<[f32; TABLE_LEN]>,
 }
 
-impl Default for GaussianTable {
-    fn default() -> Self {
-        Self::new()
-    }
-}
+static SHARED: OnceLock<GaussianTable> = OnceLock::new();
 
 impl GaussianTable {
-    /// Builds the table (2049 inverse-CDF evaluations, done once per renderer).
-    pub fn new() -> Self {
-        let p_min = 0.5 / 65536.0;
-        let quantile = (0..=TABLE_LEN)
-            .map(|k| {
-                let p = (k as f64 / TABLE_LEN as f64).clamp(p_min, 1.0 - p_min);
-                inverse_normal_cdf(p) as f32
-            })
-            .collect();
-        Self { quantile }
+    /// The process-wide table (built on first use, about a millisecond).
+    pub fn shared() -> &'static GaussianTable {
+        SHARED.get_or_init(|| {
+            let mut quantile = Box::new([0.0f32; TABLE_LEN]);
+            for (k, q) in quantile.iter_mut().enumerate() {
+                *q = inverse_normal_cdf((k as f64 + 0.5) / TABLE_LEN as f64) as f32;
+            }
+            GaussianTable { quantile }
+        })
     }
 
     /// One standard-normal sample from 16 uniform bits.
     #[inline]
     pub fn sample16(&self, bits: u16) -> f32 {
-        let idx = (bits >> FRAC_BITS) as usize;
-        let frac = ((bits & ((1 << FRAC_BITS) - 1)) as f32 + 0.5) * (1.0 / (1 << FRAC_BITS) as f32);
-        let a = self.quantile[idx];
-        let b = self.quantile[idx + 1];
-        a + (b - a) * frac
+        self.quantile[bits as usize]
     }
 
     /// Four standard-normal samples from one draw of `rng`.
@@ -155,7 +147,7 @@ mod tests {
 
     #[test]
     fn table_samples_have_unit_variance_and_zero_mean() {
-        let table = GaussianTable::new();
+        let table = GaussianTable::shared();
         let mut rng = SplitMix64::new(7);
         let n = 400_000;
         let (mut s, mut s2, mut s4) = (0.0f64, 0.0f64, 0.0f64);

@@ -3,16 +3,24 @@
 /// A 256-bin grey-level histogram.
 pub type Histogram = [u32; 256];
 
-/// Counts grey levels. Four interleaved sub-histograms avoid the store-to-load
-/// stall of runs of equal pixels (frames are mostly flat background).
+/// Counts grey levels.
+///
+/// Frames are mostly flat table, where consecutive equal pixels would make
+/// every increment wait for the previous one: a word of 8 equal pixels is
+/// counted at once, and mixed words go to four interleaved sub-histograms.
 pub fn histogram(pixels: &[u8], hist: &mut Histogram) {
+    const ONES: u64 = 0x0101_0101_0101_0101;
     let mut h = [[0u32; 256]; 4];
-    let mut chunks = pixels.chunks_exact(4);
+    let mut chunks = pixels.chunks_exact(8);
     for c in &mut chunks {
-        h[0][c[0] as usize] += 1;
-        h[1][c[1] as usize] += 1;
-        h[2][c[2] as usize] += 1;
-        h[3][c[3] as usize] += 1;
+        let word = u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
+        if word == (word & 0xFF) * ONES {
+            h[0][c[0] as usize] += 8;
+        } else {
+            for (k, &p) in c.iter().enumerate() {
+                h[k & 3][p as usize] += 1;
+            }
+        }
     }
     for &p in chunks.remainder() {
         h[0][p as usize] += 1;
@@ -112,4 +120,37 @@ pub fn otsu(hist: &Histogram) -> Option<ThresholdStats> {
         return None;
     }
     split_stats(hist, ((first + last) / 2) as u8)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn histogram_counts_every_pixel_flat_or_mixed() {
+        let mut pixels = vec![60u8; 1003];
+        for (i, p) in pixels.iter_mut().enumerate().skip(500).take(37) {
+            *p = (i % 7) as u8 * 30;
+        }
+        let mut hist = [0u32; 256];
+        histogram(&pixels, &mut hist);
+        let mut naive = [0u32; 256];
+        for &p in &pixels {
+            naive[p as usize] += 1;
+        }
+        assert_eq!(hist, naive);
+    }
+
+    #[test]
+    fn otsu_splits_two_levels_halfway() {
+        let mut hist = [0u32; 256];
+        hist[60] = 700;
+        hist[210] = 300;
+        let s = otsu(&hist).unwrap();
+        assert_eq!(s.threshold, 134);
+        assert!((s.mean_low - 60.0).abs() < 1e-12 && (s.mean_high - 210.0).abs() < 1e-12);
+        assert!((s.separability - 1.0).abs() < 1e-12);
+        hist[210] = 0;
+        assert!(otsu(&hist).is_none());
+    }
 }
