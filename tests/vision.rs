@@ -802,3 +802,35 @@ fn other_sensor_effects_keep_vertices_within_2px() {
         assert!(c < 1.0, "{name}: com error {c} px");
     }
 }
+
+#[test]
+fn vision_params_read_from_toml() {
+    use grasplab::vision::{Polarity, ThresholdMode};
+    let p: VisionParams = toml::from_str(
+        "threshold = { fixed = 120 }\npolarity = \"dark_object\"\napprox = \"douglas_peucker\"\ntolerance_px = 1.5",
+    )
+    .unwrap();
+    assert_eq!(p.threshold, ThresholdMode::Fixed(120));
+    assert_eq!(p.polarity, Polarity::DarkObject);
+    assert_eq!(p.approx, ApproxMode::DouglasPeucker);
+    assert_eq!(p.tolerance_px, 1.5);
+    assert_eq!(p.min_turn_deg, VisionParams::default().min_turn_deg);
+    assert!(toml::from_str::<VisionParams>("tolerance = 1.0").is_err());
+    let otsu: VisionParams = toml::from_str("threshold = \"otsu\"").unwrap();
+    assert_eq!(otsu.threshold, ThresholdMode::Otsu);
+
+    // A fixed threshold gives the same features as Otsu on a clean frame.
+    let model = CameraModel::default();
+    let (_, shape) = &shapes()[3];
+    let frame = render(&model, &scene_of(vec![shape.clone()]), 0);
+    let fixed = VisionParams {
+        threshold: ThresholdMode::Fixed(135),
+        ..VisionParams::default()
+    };
+    let v = Extractor::new()
+        .extract(&frame, &model.nominal_mapping(), &fixed)
+        .unwrap();
+    let s = score(&v, shape, &model, 1.0);
+    assert_eq!((s.missing, s.spurious), (0, 0), "{s:?}");
+    assert_eq!(v.notes.threshold, 135);
+}
