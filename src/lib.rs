@@ -5,10 +5,12 @@
 //! radians); millimetres, degrees and pixels appear only at the edges that
 //! speak them (scene files, printed tables, images).
 
+pub mod camera;
 pub mod geometry;
 pub mod hand;
 pub mod model;
 pub mod planner;
 pub mod report;
 pub mod trial;
+pub mod vision;
 pub mod world;
