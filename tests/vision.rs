@@ -118,13 +118,34 @@ fn shapes() -> Vec<(&'static str, Polygon)> {
     ]
 }
 
+/// Every object asset the project ships, centred on its centroid.
+fn shipped_objects() -> Vec<(&'static str, Polygon)> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/objects");
+    let mut paths: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    paths.sort();
+    paths
+        .into_iter()
+        .map(|p| {
+            let asset = grasplab::model::ObjectAsset::load(&p).unwrap();
+            let c = asset.polygon.centroid();
+            let name: &'static str = Box::leak(format!("asset {}", asset.name).into_boxed_str());
+            (name, asset.polygon.transformed(0.0, -c.coords))
+        })
+        .collect()
+}
+
 /// Poses (dx mm, dy mm, rotation deg) of the objects on the table.
-const POSES: [(f64, f64, f64); 5] = [
+const POSES: [(f64, f64, f64); 7] = [
     (0.0, 0.0, 0.0),
     (6.0, -4.0, 17.0),
     (-8.0, 5.0, 45.0),
     (3.0, 2.0, -71.3),
     (-5.0, -2.0, 123.7),
+    (1.0, 1.0, -20.0),
+    (-2.0, 1.0, 160.0),
 ];
 
 fn placed(p: &Polygon, pose: (f64, f64, f64)) -> Polygon {
@@ -219,11 +240,15 @@ fn scene_of(objects: Vec<Polygon>) -> RenderScene {
 }
 
 /// Runs every shape at every pose; returns (worst vertex error, worst com error).
+/// `shipped`: sweep the project's shipped object assets too (the accuracy
+/// requirement is on every shipped object), not only the test shapes above.
 fn accuracy_sweep(
     model: &CameraModel,
     params: &VisionParams,
     bound_px: f64,
     seeds: u64,
+    shipped: bool,
+    poses: &[(f64, f64, f64)],
 ) -> (f64, f64) {
     let mut renderer = Renderer::new(model).unwrap();
     let mut extractor = Extractor::new();
@@ -231,16 +256,23 @@ fn accuracy_sweep(
     let mapping = model.nominal_mapping();
     let (mut worst_v, mut worst_c) = (0.0f64, 0.0f64);
     let mut failures = Vec::new();
-    for (name, shape) in shapes() {
-        for (pi, &pose) in POSES.iter().enumerate() {
+    let mut all = shapes();
+    if shipped {
+        all.extend(shipped_objects());
+    }
+    for (name, shape) in all {
+        let mut poses_used = 0;
+        for (pi, &pose) in poses.iter().enumerate() {
             let truth = placed(&shape, pose);
-            for &q in truth.vertices() {
+            // Long objects (the 90 mm bar spans 144 of 176 px) do not fit every pose.
+            let inside = truth.vertices().iter().all(|&q| {
                 let p = model.world_to_px_true(q);
-                assert!(
-                    p.x > 6.0 && p.y > 6.0 && p.x < 170.0 && p.y < 138.0,
-                    "{name} pose {pi} leaves the frame"
-                );
+                p.x > 6.0 && p.y > 6.0 && p.x < 170.0 && p.y < 138.0
+            });
+            if !inside {
+                continue;
             }
+            poses_used += 1;
             for seed in 0..seeds {
                 renderer
                     .render(model, &scene_of(vec![truth.clone()]), seed, &mut frame)
@@ -263,6 +295,10 @@ fn accuracy_sweep(
                 }
             }
         }
+        assert!(
+            poses_used >= 3,
+            "{name}: only {poses_used} poses fit the frame"
+        );
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     (worst_v, worst_c)
@@ -276,7 +312,7 @@ fn noise_free_vertices_within_1px_and_com_within_half_px() {
             approx,
             ..VisionParams::default()
         };
-        let (v, c) = accuracy_sweep(&model, &params, 1.0, 1);
+        let (v, c) = accuracy_sweep(&model, &params, 1.0, 1, true, &POSES);
         println!("noise-free {approx:?}: worst required vertex {v:.3} px, worst com {c:.3} px");
         assert!(v <= 1.0);
         assert!(c <= 0.5, "com error {c} px");
@@ -287,7 +323,7 @@ fn noise_free_vertices_within_1px_and_com_within_half_px() {
 fn noisy_vertices_within_2px() {
     let mut model = CameraModel::default();
     model.sensor.noise_sigma_grey = 8.0;
-    let (v, c) = accuracy_sweep(&model, &VisionParams::default(), 2.0, 20);
+    let (v, c) = accuracy_sweep(&model, &VisionParams::default(), 2.0, 20, true, &POSES);
     println!("sigma 8: worst required vertex {v:.3} px, worst com {c:.3} px");
     assert!(v <= 2.0);
 }
@@ -567,7 +603,7 @@ fn douglas_peucker_mode_and_unrefined_vertices_work_too() {
         approx: ApproxMode::DouglasPeucker,
         ..VisionParams::default()
     };
-    let (v, _) = accuracy_sweep(&model, &dp, 2.0, 3);
+    let (v, _) = accuracy_sweep(&model, &dp, 2.0, 3, true, &POSES);
     println!("sigma 8, Douglas-Peucker: worst required vertex {v:.3} px");
     // Without the line fits the vertices are contour points near the corners:
     // found, but only to the corner rounding (measured up to about 2 px).
@@ -795,7 +831,7 @@ fn other_sensor_effects_keep_vertices_within_2px() {
     for (name, edit) in cases {
         let mut model = CameraModel::default();
         edit(&mut model);
-        let (v, c) = accuracy_sweep(&model, &VisionParams::default(), 2.0, 3);
+        let (v, c) = accuracy_sweep(&model, &VisionParams::default(), 2.0, 3, false, &POSES[..5]);
         println!("{name}: worst required vertex {v:.3} px, worst com {c:.3} px");
         // Measured at most 0.65 px (the lighting ramp biases the coverage
         // correction, which uses the frame's global levels).
