@@ -71,3 +71,25 @@ fn plan_only_prints_the_table_and_writes_the_grasp_map() {
             .unwrap();
     assert!(!map["selected"].as_array().unwrap().is_empty());
 }
+
+#[test]
+fn frame_flag_writes_the_frame_and_the_feature_overlay() {
+    let dir = common::temp_dir("cli-frame");
+    let frame = dir.join("view.png");
+    let out = sim()
+        .arg("--plan-only")
+        .arg(common::root().join("scenes/default.toml"))
+        .arg("--out")
+        .arg(&dir)
+        .arg("--frame")
+        .arg(&frame)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    assert!(stdout.contains("vision: 4 vertices"), "{stdout}");
+    let img = image::open(&frame).unwrap();
+    assert_eq!((img.width(), img.height()), (176, 144));
+    let overlay = image::open(dir.join("view_features.png")).unwrap();
+    assert!(overlay.width() > img.width());
+}

@@ -9,7 +9,7 @@ mod common;
 use grasplab::model::Model;
 use grasplab::planner::RejectReason;
 use grasplab::trial::{
-    Cause, NoObserver, assign_fingers, grasp_from_world_contacts, plan_true_polygon, predict_hold,
+    Cause, NoObserver, assign_fingers, grasp_from_world_contacts, plan_from_camera, predict_hold,
     run_hold_test, world_feasibility,
 };
 
@@ -57,7 +57,8 @@ fn planner_predictions_match_physical_outcomes() {
     objects.sort();
     for object in &objects {
         let model = model_for(object);
-        let map = plan_true_polygon(&model).unwrap();
+        // The whole perception path: render, vision, plan on V.
+        let map = plan_from_camera(&model, model.seed).unwrap().map;
         let feas = world_feasibility(&model);
         let mut c = Confusion::default();
         // `epsilon` is None for grasps that are not force closure.

@@ -34,16 +34,77 @@ struct Args {
     /// when the scene gives a grasp, also report that grasp's force closure and quality.
     #[arg(long)]
     plan_only: bool,
+    /// With --plan-only: plan on the object's true polygon instead of the camera's view.
+    #[arg(long, requires = "plan_only")]
+    true_polygon: bool,
+    /// Write the camera frame to this PNG, and the extracted features drawn over it
+    /// beside it (`<stem>_features.png`).
+    #[arg(long, value_name = "PATH.png")]
+    frame: Option<PathBuf>,
+}
+
+fn write_frame(
+    path: &std::path::Path,
+    cam: &grasplab::trial::CameraPlan,
+) -> anyhow::Result<PathBuf> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    cam.frame
+        .save(path)
+        .with_context(|| format!("writing {}", path.display()))?;
+    let stem = path
+        .file_stem()
+        .map_or("frame".into(), |s| s.to_string_lossy().into_owned());
+    let overlay = path.with_file_name(format!("{stem}_features.png"));
+    grasplab::vision::draw_features(&cam.frame, &cam.features)
+        .save(&overlay)
+        .with_context(|| format!("writing {}", overlay.display()))?;
+    Ok(overlay)
 }
 
 fn plan_only(args: &Args, model: &Model, out: &mut impl std::io::Write) -> anyhow::Result<()> {
-    let map = grasplab::trial::plan_true_polygon(model)
-        .with_context(|| format!("planning {}", model.scene_path.display()))?;
-    writeln!(
-        out,
-        "{} (object {}): planned on the object's true polygon",
-        model.name, model.object.asset.name
-    )?;
+    let seed = args.seed.unwrap_or(model.seed);
+    let map = if args.true_polygon {
+        writeln!(
+            out,
+            "{} (object {}): planned on the object's true polygon",
+            model.name, model.object.asset.name
+        )?;
+        grasplab::trial::plan_true_polygon(model)
+            .with_context(|| format!("planning {}", model.scene_path.display()))?
+    } else {
+        let cam = grasplab::trial::plan_from_camera(model, seed)
+            .with_context(|| format!("planning {} from the camera", model.scene_path.display()))?;
+        let v = &cam.features;
+        writeln!(
+            out,
+            "{} (object {}): camera {}x{} px at {} mm/px; vision: {} vertices, com ({:.2}, {:.2}) mm{}",
+            model.name,
+            model.object.asset.name,
+            model.camera.width_px,
+            model.camera.height_px,
+            model.camera.pixel_pitch_mm,
+            v.vlist.len(),
+            v.com.world_m.x * 1e3,
+            v.com.world_m.y * 1e3,
+            if v.notes.partial {
+                " (object cut by the frame border)"
+            } else {
+                ""
+            }
+        )?;
+        if let Some(path) = &args.frame {
+            let overlay = write_frame(path, &cam)?;
+            writeln!(
+                out,
+                "  frame: {}  features: {}",
+                path.display(),
+                overlay.display()
+            )?;
+        }
+        cam.map
+    };
     write!(out, "{}", map.report())?;
     if let Some(g) = &model.grasp {
         let poly = model.object.polygon_in_world();
@@ -103,6 +164,17 @@ fn run(args: &Args) -> anyhow::Result<()> {
             continue;
         }
         let seed = args.seed.unwrap_or(model.seed);
+        if let Some(path) = &args.frame {
+            let cam = grasplab::trial::plan_from_camera(&model, seed)
+                .with_context(|| format!("camera view of {}", scene.display()))?;
+            let overlay = write_frame(path, &cam)?;
+            writeln!(
+                out,
+                "  frame: {}  features: {}",
+                path.display(),
+                overlay.display()
+            )?;
+        }
         let start = std::time::Instant::now();
         let result = run_trial(&model, seed, &mut NoObserver)?;
         let wall = start.elapsed().as_secs_f64();

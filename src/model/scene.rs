@@ -31,6 +31,12 @@ struct SceneFile {
     /// friction half-angle defaults to atan(object friction).
     #[serde(default)]
     planner: Option<toml::Table>,
+    /// The top-down camera (defaults: 176x144 QCIF, 0.625 mm/px, centred on the origin).
+    #[serde(default)]
+    camera: crate::camera::CameraModel,
+    /// Vision tunables.
+    #[serde(default)]
+    vision: crate::vision::VisionParams,
 }
 
 #[derive(Debug, Deserialize)]
@@ -330,6 +336,10 @@ pub struct Model {
     pub grasp: Option<GraspSpec>,
     /// Grasp planner parameters (fingertip radius taken from the hand).
     pub planner: crate::planner::PlannerParams,
+    /// The camera.
+    pub camera: crate::camera::CameraModel,
+    /// Vision tunables.
+    pub vision: crate::vision::VisionParams,
 }
 
 impl Model {
@@ -412,6 +422,11 @@ impl Model {
         planner
             .validate()
             .map_err(|e| planner_invalid(e.to_string()))?;
+        f.camera.validate().map_err(|e| ModelError::Invalid {
+            path: path.to_path_buf(),
+            key: format!("camera.{}", e.field),
+            reason: e.reason.clone(),
+        })?;
         let name = f.name.unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -426,6 +441,8 @@ impl Model {
             trial,
             grasp,
             planner,
+            camera: f.camera,
+            vision: f.vision,
         })
     }
 }

@@ -9,7 +9,8 @@ pub use hold::{
 };
 pub use outcome::{ApproachResult, Cause, Disturbance, DisturbanceResult, HoldReport};
 pub use plan::{
-    assign_fingers, grasp_from_world_contacts, plan_true_polygon, predict_hold, world_feasibility,
+    CameraPlan, PipelineError, assign_fingers, grasp_from_world_contacts, plan_from_camera,
+    plan_true_polygon, predict_hold, render_scene, world_feasibility,
 };
 
 use serde::Serialize;

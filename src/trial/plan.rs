@@ -81,3 +81,57 @@ pub fn predict_hold(epsilon: f64, total_normal_n: f64, model: &Model) -> bool {
         .max(t.disturbance_torque_nm / rho.max(1e-9));
     epsilon > 0.0 && epsilon * total_normal_n >= need
 }
+
+/// Why the camera pipeline could not produce a grasp map.
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    /// The frame could not be rendered.
+    #[error("camera: {0}")]
+    Render(#[from] crate::camera::RenderError),
+    /// Vision found no usable object.
+    #[error("vision: {0}")]
+    Vision(#[from] crate::vision::VisionError),
+    /// The planner refused its input.
+    #[error("planner: {0}")]
+    Planner(#[from] PlannerError),
+}
+
+/// What the camera saw and what the planner made of it.
+pub struct CameraPlan {
+    /// The rendered frame (8-bit grey).
+    pub frame: image::GrayImage,
+    /// Visual features V = {vlist, slist, llist, com}, in pixels and world metres.
+    pub features: crate::vision::VisualFeatures,
+    /// The grasp map planned on V (world coordinates through the nominal camera mapping).
+    pub map: GraspMap,
+}
+
+/// The scene as the camera sees it before the grasp: the object at its scene pose, the
+/// hand still out of view above it.
+pub fn render_scene(model: &Model) -> crate::camera::RenderScene {
+    crate::camera::RenderScene {
+        objects: vec![model.object.polygon_in_world()],
+        fingertips: Vec::new(),
+        links: Vec::new(),
+    }
+}
+
+/// Render → vision → plan: the grasp map from the camera's view, with the hand's
+/// feasibility. A calibration error in the camera model shifts the true view, not the
+/// nominal mapping, so the planned contacts carry it into the world.
+pub fn plan_from_camera(model: &Model, seed: u64) -> Result<CameraPlan, PipelineError> {
+    let mut frame = image::GrayImage::new(1, 1);
+    crate::camera::render(&model.camera, &render_scene(model), seed, &mut frame)?;
+    let features =
+        crate::vision::extract_features(&frame, &model.camera.nominal_mapping(), &model.vision)?;
+    let input = crate::planner::PlannerInput {
+        vertices: features.vlist.iter().map(|v| v.world_m).collect(),
+        com: features.com.world_m,
+    };
+    let map = crate::planner::plan(&input, &model.planner, &world_feasibility(model))?;
+    Ok(CameraPlan {
+        frame,
+        features,
+        map,
+    })
+}
