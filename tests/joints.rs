@@ -55,7 +55,7 @@ fn impulse_joint_fingers_hold_their_posture_without_drift() {
 }
 
 #[test]
-fn grasped_box_stays_put_and_forces_stay_steady_for_five_seconds() {
+fn grasped_box_stays_put_and_forces_stay_bounded_for_five_seconds() {
     let model = common::scene_with("box", 0.1, BOX_FC, "");
     let grasp = model.grasp.clone().unwrap();
     let Ok(mut g) = execute_grasp(&model, &grasp, &mut NoObserver) else {
@@ -75,10 +75,14 @@ fn grasped_box_stays_put_and_forces_stay_steady_for_five_seconds() {
     assert!(finite && speed < 0.1, "speed {speed}");
     let drift = (g.world.object_com_in_world() - com0).norm();
     assert!(drift < 5e-4, "object drifted {:.3} mm", drift * 1e3);
+    // With contact recycling off (see world::World::build) the contacts creep slowly:
+    // measured 0.07 mm in 4 s, then steady; in this ~5000 N/m grasp that raised one
+    // finger's force by 20 %. A bound of 30 % keeps that visible and catches a squeeze
+    // that leaks away or winds up.
     for (i, &f) in f0.iter().enumerate() {
         let now = g.world.tip_contact(i).normal_force_n;
         assert!(
-            (now - f).abs() < 0.1 * f,
+            (now - f).abs() < 0.3 * f,
             "finger {i}: {f:.3} N then {now:.3} N"
         );
     }

@@ -212,3 +212,45 @@ fn every_shipped_scene_and_asset_loads() {
     }
     assert!(objects >= 8, "ship at least 8 objects, found {objects}");
 }
+
+#[test]
+fn image_assets_load_through_vision_and_bad_ones_are_named() {
+    let root = common::root();
+    let asset = grasplab::model::ObjectAsset::load(&root.join("assets/objects/l_shape_image.toml"))
+        .unwrap();
+    // 50 x 45 mm L with 18 mm arms: 50*18 + (45-18)*18 = 1386 mm².
+    let area_mm2 = asset.polygon.area_m2() * 1e6;
+    assert!((area_mm2 - 1386.0).abs() < 10.0, "area {area_mm2} mm²");
+    assert_eq!(asset.polygon.len(), 6);
+
+    let dir = common::temp_dir("imgasset");
+    let p = common::write(&dir, "noscale.toml", "name = \"x\"\nimage = \"l.png\"\n");
+    let err = grasplab::model::ObjectAsset::load(&p)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("noscale.toml") && err.contains("mm_per_px"),
+        "{err}"
+    );
+    let p = common::write(
+        &dir,
+        "missing.toml",
+        "name = \"x\"\nimage = \"nope.png\"\nmm_per_px = 0.25\n",
+    );
+    let err = grasplab::model::ObjectAsset::load(&p)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("missing.toml") && err.contains("nope.png"),
+        "{err}"
+    );
+    let p = common::write(
+        &dir,
+        "both.toml",
+        "name = \"x\"\nimage = \"a.png\"\nmm_per_px = 0.25\nvertices_mm = [[0,0],[1,0],[0,1]]\n",
+    );
+    let err = grasplab::model::ObjectAsset::load(&p)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("either"), "{err}");
+}

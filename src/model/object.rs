@@ -6,6 +6,14 @@
 //! ```
 //! Vertices may be given in either orientation; they are stored counter-clockwise.
 //! The asset frame is the object's body frame.
+//!
+//! Or as a PNG silhouette with its scale, turned into a polygon by the same vision code
+//! that reads camera frames (centred on its area centroid, image up = +y):
+//! ```toml
+//! name = "l_shape_from_image"
+//! image = "../images/l_shape.png"   # relative to this file
+//! mm_per_px = 0.25
+//! ```
 
 use std::path::{Path, PathBuf};
 
@@ -21,7 +29,9 @@ struct ObjectAssetFile {
     name: String,
     #[serde(default)]
     description: String,
-    vertices_mm: Vec<[f64; 2]>,
+    vertices_mm: Option<Vec<[f64; 2]>>,
+    image: Option<String>,
+    mm_per_px: Option<f64>,
 }
 
 /// A loaded object asset: its polygon in metres in the body frame.
@@ -47,16 +57,38 @@ impl ObjectAsset {
     /// Parses an object asset from text; `path` names it in errors.
     pub fn parse(path: &Path, text: &str) -> Result<Self, ModelError> {
         let file: ObjectAssetFile = error::parse_toml(path, text)?;
-        let vertices = file
-            .vertices_mm
-            .iter()
-            .map(|v| Point2::new(v[0] * 1e-3, v[1] * 1e-3))
-            .collect();
-        let polygon = Polygon::new(vertices).map_err(|cause| ModelError::Polygon {
-            path: path.to_path_buf(),
-            key: "vertices_mm".into(),
-            cause,
-        })?;
+        let polygon = match (&file.vertices_mm, &file.image, file.mm_per_px) {
+            (Some(v), None, None) => {
+                let vertices = v
+                    .iter()
+                    .map(|v| Point2::new(v[0] * 1e-3, v[1] * 1e-3))
+                    .collect();
+                Polygon::new(vertices).map_err(|cause| ModelError::Polygon {
+                    path: path.to_path_buf(),
+                    key: "vertices_mm".into(),
+                    cause,
+                })?
+            }
+            (None, Some(image), Some(scale)) => {
+                let dir = path.parent().unwrap_or(Path::new("."));
+                crate::vision::polygon_from_png(dir.join(image), scale)
+                    .map_err(|e| ModelError::invalid(path, "image", e.to_string()))?
+            }
+            (None, Some(_), None) => {
+                return Err(ModelError::invalid(
+                    path,
+                    "mm_per_px",
+                    "an image asset needs its scale in mm per pixel",
+                ));
+            }
+            _ => {
+                return Err(ModelError::invalid(
+                    path,
+                    "vertices_mm",
+                    "give either `vertices_mm` or `image` with `mm_per_px`",
+                ));
+            }
+        };
         Ok(Self {
             name: file.name,
             description: file.description,
