@@ -19,6 +19,8 @@ pub enum Cause {
     Unreachable,
     /// The simulation produced NaN or a blow-up (a body faster than the configured limit).
     PhysicsError,
+    /// The planner found no feasible force-closure grasp, so nothing was executed.
+    NoGrasp,
 }
 
 impl Cause {
@@ -36,6 +38,7 @@ impl Cause {
             Cause::ApproachFailed => "approach_failed",
             Cause::Unreachable => "unreachable",
             Cause::PhysicsError => "physics_error",
+            Cause::NoGrasp => "no_grasp",
         }
     }
 }
