@@ -5,4 +5,6 @@
 //! radians); millimetres, degrees and pixels appear only at the edges that
 //! speak them (scene files, printed tables, images).
 
+pub mod coding;
 pub mod geometry;
+pub mod matcher;

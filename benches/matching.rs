@@ -1,0 +1,153 @@
+//! Block matching speed: full search per 16x16 block at p = 6 with the scalar
+//! reference and every SIMD kernel of this CPU, in the same run; three-step
+//! and diamond search. Target (issue 6): full search <= 0.6 µs per block.
+//!
+//! Criterion reports its own statistics; afterwards a summary measures the
+//! median per-block time of each variant over batches of 64 different blocks
+//! and prints the speed-ups against the scalar reference.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use criterion::Criterion;
+use grasplab::matcher::synth::{self, SplitMix64};
+use grasplab::matcher::{GrayView, Kernel, MatchParams, Matcher};
+use image::GrayImage;
+
+const BLOCKS: usize = 64;
+const TARGET_NS: f64 = 600.0;
+
+/// Two QCIF-sized textured frames with independent noise and 64 random
+/// (block origin, window origin) pairs with shifts inside ±6.
+/// (block x, block y, window x, window y) in frame pixels.
+type Pair = (usize, usize, usize, usize);
+
+fn fixture() -> (GrayImage, GrayImage, Vec<Pair>) {
+    let clean = synth::textured_frame(176, 144, 42);
+    let mut a = clean.clone();
+    let mut b = clean;
+    let mut rng = SplitMix64::new(1);
+    synth::add_gaussian_noise(&mut a, 1.5, &mut rng);
+    synth::add_gaussian_noise(&mut b, 1.5, &mut rng);
+    let pairs = (0..BLOCKS)
+        .map(|_| {
+            let bx = rng.range_i32(12, 176 - 12 - 16) as usize;
+            let by = rng.range_i32(12, 144 - 12 - 16) as usize;
+            let dx = rng.range_i32(-5, 5);
+            let dy = rng.range_i32(-5, 5);
+            (
+                bx,
+                by,
+                (bx as i32 - 6 - dx) as usize,
+                (by as i32 - 6 - dy) as usize,
+            )
+        })
+        .collect();
+    (a, b, pairs)
+}
+
+type Run = Box<dyn FnMut(&GrayView, &GrayView)>;
+
+fn variants() -> Vec<(String, Run)> {
+    let mut out: Vec<(String, Run)> = Vec::new();
+    for kernel in Kernel::available() {
+        let mut m = Matcher::with_kernel(MatchParams::default(), kernel).unwrap();
+        out.push((
+            format!("full_surface/{}", kernel.name()),
+            Box::new(move |b, w| {
+                black_box(m.compute_surface(b, w).unwrap().raw()[0]);
+            }),
+        ));
+    }
+    let best = Kernel::detect();
+    let mut m = Matcher::with_kernel(MatchParams::default(), best).unwrap();
+    out.push((
+        format!("full_search_analysed/{}", best.name()),
+        Box::new(move |b, w| {
+            black_box(m.full_search(b, w).unwrap());
+        }),
+    ));
+    let mut m = Matcher::with_kernel(MatchParams::default(), best).unwrap();
+    out.push((
+        format!("three_step/{}", best.name()),
+        Box::new(move |b, w| {
+            black_box(m.three_step_search(b, w).unwrap());
+        }),
+    ));
+    let mut m = Matcher::with_kernel(MatchParams::default(), best).unwrap();
+    out.push((
+        format!("diamond/{}", best.name()),
+        Box::new(move |b, w| {
+            black_box(m.diamond_search(b, w).unwrap());
+        }),
+    ));
+    out
+}
+
+fn median_per_block_ns(run: &mut Run, a: &GrayView, b: &GrayView, pairs: &[Pair]) -> f64 {
+    let views: Vec<(GrayView, GrayView)> = pairs
+        .iter()
+        .map(|&(bx, by, wx, wy)| {
+            (
+                a.sub_view(bx, by, 16, 16).unwrap(),
+                b.sub_view(wx, wy, 28, 28).unwrap(),
+            )
+        })
+        .collect();
+    for _ in 0..200 {
+        for (blk, win) in &views {
+            run(blk, win);
+        }
+    }
+    let mut samples: Vec<f64> = (0..301)
+        .map(|_| {
+            let t0 = Instant::now();
+            for (blk, win) in &views {
+                run(blk, win);
+            }
+            t0.elapsed().as_nanos() as f64 / views.len() as f64
+        })
+        .collect();
+    samples.sort_by(f64::total_cmp);
+    samples[samples.len() / 2]
+}
+
+fn main() {
+    let (a, b, pairs) = fixture();
+    let av = GrayView::from_image(&a).unwrap();
+    let bv = GrayView::from_image(&b).unwrap();
+
+    let mut c = Criterion::default()
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2))
+        .configure_from_args();
+    for (name, mut run) in variants() {
+        let (bx, by, wx, wy) = pairs[0];
+        let blk = av.sub_view(bx, by, 16, 16).unwrap();
+        let win = bv.sub_view(wx, wy, 28, 28).unwrap();
+        c.bench_function(&format!("matching/{name}"), |bench| {
+            bench.iter(|| run(black_box(&blk), black_box(&win)))
+        });
+    }
+    c.final_summary();
+
+    println!("\nmedian per 16x16 block, p = 6, over {BLOCKS} blocks x 301 batches:");
+    let mut scalar_ns = None;
+    for (name, mut run) in variants() {
+        let ns = median_per_block_ns(&mut run, &av, &bv, &pairs);
+        let base = *scalar_ns.get_or_insert(ns);
+        let is_full = name.starts_with("full_surface") || name.starts_with("full_search");
+        let target = if is_full && !name.ends_with("/scalar") {
+            format!(
+                "  target <= {TARGET_NS:.0} ns: {}",
+                if ns <= TARGET_NS { "met" } else { "MISSED" }
+            )
+        } else {
+            String::new()
+        };
+        println!(
+            "  {name:<32} {ns:>8.1} ns   speed-up vs scalar full search {:>5.2}x{target}",
+            base / ns
+        );
+    }
+}

@@ -1,0 +1,792 @@
+//! The block matcher: MAD (eq. 9) over a (2p+1)² search window with full,
+//! three-step and diamond search, plus the analysis of the cost surface
+//! (sub-pixel minimum, ambiguity, border and weak-match flags).
+//!
+//! Conventions. The reference block V is `N x N`; the search window S is
+//! `(N + 2p) x (N + 2p)`. Pixel `(i, j)` means column `i`, row `j` (image
+//! frame: x right, y down). The motion vector `(dx, dy)` minimises
+//! `MAD(dx, dy) = 1/N² Σ |V[i, j] - S[p + i + dx, p + j + dy]|`, so the target
+//! content that matches V appears displaced by `(+dx, +dy)` from the window
+//! centre.
+
+use nalgebra::Vector2;
+use thiserror::Error;
+
+use super::analysis::{self, Ambiguity, AmbiguityParams, AmbiguitySource};
+use super::sad::{self, Kernel};
+use super::view::GrayView;
+
+/// Largest supported block side: keeps N² · 255 far inside `u32`.
+pub const MAX_BLOCK_SIZE_PX: usize = 256;
+/// Largest supported search range.
+pub const MAX_SEARCH_RANGE_PX: usize = 64;
+
+/// Marks a surface entry a fast search has not evaluated.
+const NOT_EVALUATED: u32 = u32::MAX;
+
+/// Why a match could not be computed.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum MatchError {
+    /// The block size is outside `1..=MAX_BLOCK_SIZE_PX`.
+    #[error("block size {0} px is outside 1..={MAX_BLOCK_SIZE_PX}")]
+    BlockSize(usize),
+    /// The search range is outside `1..=MAX_SEARCH_RANGE_PX`.
+    #[error("search range {0} px is outside 1..={MAX_SEARCH_RANGE_PX}")]
+    SearchRange(usize),
+    /// A threshold is negative or not finite.
+    #[error("parameter {name} = {value} must be finite and non-negative")]
+    Threshold {
+        /// Parameter name.
+        name: &'static str,
+        /// Offending value.
+        value: f64,
+    },
+    /// The reference block is not N x N.
+    #[error("reference block is {width}x{height} px, expected {expected}x{expected}")]
+    ReferenceSize {
+        /// Given width.
+        width: usize,
+        /// Given height.
+        height: usize,
+        /// N.
+        expected: usize,
+    },
+    /// The search window is not (N + 2p) x (N + 2p).
+    #[error("search window is {width}x{height} px, expected {expected}x{expected} (N + 2p)")]
+    WindowSize {
+        /// Given width.
+        width: usize,
+        /// Given height.
+        height: usize,
+        /// N + 2p.
+        expected: usize,
+    },
+    /// The requested SIMD kernel is not supported by this CPU.
+    #[error("the {0} kernel is not available on this CPU")]
+    KernelUnavailable(&'static str),
+}
+
+/// Matcher configuration (seed §5.2: N = 16, p = 6).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MatchParams {
+    /// Block side N in pixels.
+    pub block_size_px: usize,
+    /// Search range p: offsets in `[-p, p]²`.
+    pub search_range_px: usize,
+    /// Ambiguity thresholds.
+    pub ambiguity: AmbiguityParams,
+    /// A match is weak when min cost / mean cost of the evaluated surface
+    /// exceeds this: the best offset is hardly better than a typical one.
+    ///
+    /// Defaults (0.4 here, 0.6 for `max_residual_ratio`) come from synthetic
+    /// textured, polygon-outline and edge frames with independent Gaussian
+    /// noise of σ = 1.5 and 4 grey levels per frame: correct matches stayed
+    /// below 0.35 / 0.51, and with the border flag 97–100 % of shifts beyond
+    /// the range were flagged. Cross-modal pairs (camera vs tactile) leave a
+    /// larger residual and may need higher values.
+    pub weak_match_ratio: f64,
+    /// A match is weak when the min MAD exceeds this fraction of the block's
+    /// activity (mean |V − mean V|): the best offset leaves a residual
+    /// comparable to the block's own structure, so it explains little.
+    pub max_residual_ratio: f64,
+}
+
+impl Default for MatchParams {
+    fn default() -> Self {
+        Self {
+            block_size_px: 16,
+            search_range_px: 6,
+            ambiguity: AmbiguityParams::default(),
+            weak_match_ratio: 0.4,
+            max_residual_ratio: 0.6,
+        }
+    }
+}
+
+impl MatchParams {
+    /// Checks ranges and thresholds.
+    pub fn validate(&self) -> Result<(), MatchError> {
+        if self.block_size_px == 0 || self.block_size_px > MAX_BLOCK_SIZE_PX {
+            return Err(MatchError::BlockSize(self.block_size_px));
+        }
+        if self.search_range_px == 0 || self.search_range_px > MAX_SEARCH_RANGE_PX {
+            return Err(MatchError::SearchRange(self.search_range_px));
+        }
+        let own = [
+            ("weak_match_ratio", self.weak_match_ratio),
+            ("max_residual_ratio", self.max_residual_ratio),
+        ];
+        for (name, value) in self.ambiguity.fields().into_iter().chain(own) {
+            if !value.is_finite() || value < 0.0 {
+                return Err(MatchError::Threshold { name, value });
+            }
+        }
+        Ok(())
+    }
+
+    /// Side of the search window, N + 2p.
+    pub fn window_size_px(&self) -> usize {
+        self.block_size_px + 2 * self.search_range_px
+    }
+
+    /// Number of candidate offsets per axis, 2p + 1.
+    pub fn shifts(&self) -> usize {
+        2 * self.search_range_px + 1
+    }
+}
+
+/// How a match was searched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SearchMethod {
+    /// Every offset in the window (the reference).
+    Full,
+    /// Three-step search (Koga et al. 1981), steps ⌈(p+1)/2⌉, halving to 1.
+    ThreeStep,
+    /// Diamond search (Zhu & Ma 2000): large diamond until centred, then small diamond.
+    Diamond,
+}
+
+/// An integer motion vector in pixels (image frame: x right, y down).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct MotionVector {
+    /// Column offset dx.
+    pub dx_px: i32,
+    /// Row offset dy.
+    pub dy_px: i32,
+}
+
+/// The outcome of one block match.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MatchResult {
+    /// Search method used.
+    pub method: SearchMethod,
+    /// Kernel used for the SADs.
+    pub kernel: Kernel,
+    /// Best integer offset.
+    pub motion: MotionVector,
+    /// SAD at the best offset.
+    pub min_sad: u32,
+    /// MAD at the best offset (SAD / N², grey levels).
+    pub min_mad: f64,
+    /// Motion refined by a parabolic fit per axis, in px. Equals the integer
+    /// motion on an axis that is ambiguous, on the border or not convex.
+    pub subpixel_px: Vector2<f64>,
+    /// Which directions the surface determines.
+    pub ambiguity: Ambiguity,
+    /// `|dx| = p`: the minimum lies on the left/right window border.
+    pub on_border_x: bool,
+    /// `|dy| = p`: the minimum lies on the top/bottom window border.
+    pub on_border_y: bool,
+    /// min cost / mean cost over the evaluated offsets (0 = sharp, 1 = flat).
+    pub distinctiveness: f64,
+    /// min MAD / block activity (mean |V − mean V|); 1 for a flat block.
+    pub residual_ratio: f64,
+    /// `distinctiveness > weak_match_ratio` or `residual_ratio > max_residual_ratio`.
+    pub weak_match: bool,
+    /// The minimum lies at the window's limit along a direction the surface
+    /// determines, so the true offset may lie outside `[-p, p]²` (seed:
+    /// "launch a new measurement"). With a fully determined surface this is
+    /// `|dx| = p` or `|dy| = p`. When only the strong direction n is
+    /// determined (an edge), it is whether `n·d` is within one grid step of the
+    /// largest `|n·d|` the window reaches: a minimum that drifted along the
+    /// edge tangent to the border is noise, not evidence.
+    pub out_of_range: bool,
+    /// SAD evaluations performed (full search: (2p+1)²).
+    pub evaluations: usize,
+}
+
+impl MatchResult {
+    /// Whether the controller should re-measure instead of correcting:
+    /// the minimum is on the border or the match is weak.
+    pub fn needs_remeasure(&self) -> bool {
+        self.out_of_range || self.weak_match
+    }
+}
+
+/// Read-only view of the last search's cost surface (SADs).
+#[derive(Debug, Clone, Copy)]
+pub struct CostSurface<'a> {
+    costs: &'a [u32],
+    search_range_px: usize,
+    block_size_px: usize,
+}
+
+impl CostSurface<'_> {
+    /// Search range p.
+    pub fn search_range_px(&self) -> usize {
+        self.search_range_px
+    }
+
+    /// SAD at motion `(dx, dy)`, or `None` outside the window or not evaluated.
+    pub fn sad(&self, dx_px: i32, dy_px: i32) -> Option<u32> {
+        let p = self.search_range_px as i32;
+        if dx_px.abs() > p || dy_px.abs() > p {
+            return None;
+        }
+        let shifts = 2 * self.search_range_px + 1;
+        let v = self.costs[(dy_px + p) as usize * shifts + (dx_px + p) as usize];
+        (v != NOT_EVALUATED).then_some(v)
+    }
+
+    /// MAD at motion `(dx, dy)` (grey levels), or `None`.
+    pub fn mad(&self, dx_px: i32, dy_px: i32) -> Option<f64> {
+        let n2 = (self.block_size_px * self.block_size_px) as f64;
+        self.sad(dx_px, dy_px).map(|s| s as f64 / n2)
+    }
+
+    /// Raw row-major SADs, `(2p+1)²` entries, row = dy + p, column = dx + p;
+    /// `u32::MAX` marks entries a fast search did not evaluate.
+    pub fn raw(&self) -> &[u32] {
+        self.costs
+    }
+}
+
+/// A reusable block matcher: owns every buffer a search needs, so a match
+/// allocates nothing.
+#[derive(Debug, Clone)]
+pub struct Matcher {
+    params: MatchParams,
+    kernel: Kernel,
+    surface: Vec<u32>,
+    block: [u8; 256],
+    packed: Vec<u8>,
+    evaluations: usize,
+}
+
+impl Matcher {
+    /// A matcher with the fastest kernel this CPU supports.
+    pub fn new(params: MatchParams) -> Result<Self, MatchError> {
+        Self::with_kernel(params, Kernel::detect())
+    }
+
+    /// A matcher with a specific kernel (e.g. [`Kernel::Scalar`] as reference).
+    /// SIMD kernels apply to N = 16; other sizes silently use the scalar code,
+    /// which gives the same costs.
+    pub fn with_kernel(params: MatchParams, kernel: Kernel) -> Result<Self, MatchError> {
+        params.validate()?;
+        if !kernel.is_available() {
+            return Err(MatchError::KernelUnavailable(kernel.name()));
+        }
+        let shifts = params.shifts();
+        let candidates = shifts * shifts;
+        Ok(Self {
+            params,
+            kernel,
+            surface: vec![NOT_EVALUATED; candidates.div_ceil(4) * 4],
+            block: [0; 256],
+            packed: if params.block_size_px == 16 {
+                vec![0; sad::packed_slots(shifts) * 16]
+            } else {
+                Vec::new()
+            },
+            evaluations: 0,
+        })
+    }
+
+    /// The configuration.
+    pub fn params(&self) -> &MatchParams {
+        &self.params
+    }
+
+    /// The SAD kernel in use.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
+    /// The cost surface of the last search.
+    pub fn cost_surface(&self) -> CostSurface<'_> {
+        let shifts = self.params.shifts();
+        CostSurface {
+            costs: &self.surface[..shifts * shifts],
+            search_range_px: self.params.search_range_px,
+            block_size_px: self.params.block_size_px,
+        }
+    }
+
+    fn check(&self, reference: &GrayView, window: &GrayView) -> Result<(), MatchError> {
+        let n = self.params.block_size_px;
+        if reference.width() != n || reference.height() != n {
+            return Err(MatchError::ReferenceSize {
+                width: reference.width(),
+                height: reference.height(),
+                expected: n,
+            });
+        }
+        let w = self.params.window_size_px();
+        if window.width() != w || window.height() != w {
+            return Err(MatchError::WindowSize {
+                width: window.width(),
+                height: window.height(),
+                expected: w,
+            });
+        }
+        Ok(())
+    }
+
+    /// Exhaustive search over all (2p+1)² offsets; fills the whole cost surface.
+    pub fn full_search(
+        &mut self,
+        reference: &GrayView,
+        window: &GrayView,
+    ) -> Result<MatchResult, MatchError> {
+        self.check(reference, window)?;
+        self.fill_surface(reference, window);
+        let best = self.argmin_full();
+        Ok(self.analyse(SearchMethod::Full, best, reference, window))
+    }
+
+    /// Computes the full SAD surface into the internal buffer without
+    /// analysing it (the hot path the benches time).
+    pub fn compute_surface(
+        &mut self,
+        reference: &GrayView,
+        window: &GrayView,
+    ) -> Result<CostSurface<'_>, MatchError> {
+        self.check(reference, window)?;
+        self.fill_surface(reference, window);
+        Ok(self.cost_surface())
+    }
+
+    fn fill_surface(&mut self, reference: &GrayView, window: &GrayView) {
+        let shifts = self.params.shifts();
+        if self.params.block_size_px == 16 {
+            sad::surface16(
+                self.kernel,
+                reference,
+                window,
+                shifts,
+                &mut self.block,
+                &mut self.packed,
+                &mut self.surface,
+            );
+        } else {
+            sad::surface_scalar(
+                reference,
+                window,
+                self.params.block_size_px,
+                shifts,
+                &mut self.surface,
+            );
+        }
+        self.evaluations = shifts * shifts;
+    }
+
+    /// Three-step search: evaluate the centre and its 8 neighbours at step s,
+    /// move to the best, halve s (rounding up) until a step of 1 has been done.
+    /// The first step is ⌈(p+1)/2⌉ (4 for p = 6, as in the classic p = 7 TSS),
+    /// so the reachable range s + s/2 + … + 1 covers p.
+    pub fn three_step_search(
+        &mut self,
+        reference: &GrayView,
+        window: &GrayView,
+    ) -> Result<MatchResult, MatchError> {
+        self.check(reference, window)?;
+        self.begin_sparse(reference);
+        let p = self.params.search_range_px as i32;
+        let mut centre = (0i32, 0i32);
+        let mut best = self.eval(reference, window, centre.0, centre.1);
+        let mut step = (p + 2) / 2;
+        loop {
+            let mut next = centre;
+            for (ox, oy) in [
+                (-1, -1),
+                (0, -1),
+                (1, -1),
+                (-1, 0),
+                (1, 0),
+                (-1, 1),
+                (0, 1),
+                (1, 1),
+            ] {
+                let (x, y) = (centre.0 + ox * step, centre.1 + oy * step);
+                if x.abs() > p || y.abs() > p {
+                    continue;
+                }
+                let c = self.eval(reference, window, x, y);
+                if c < best {
+                    best = c;
+                    next = (x, y);
+                }
+            }
+            centre = next;
+            if step == 1 {
+                break;
+            }
+            step = (step + 1) / 2;
+        }
+        Ok(self.analyse(SearchMethod::ThreeStep, centre, reference, window))
+    }
+
+    /// Diamond search: repeat the 9-point large diamond (±2 on the axes, ±1
+    /// diagonals) until its centre is the best, then one 5-point small diamond.
+    /// Terminates because every move strictly lowers the cost.
+    pub fn diamond_search(
+        &mut self,
+        reference: &GrayView,
+        window: &GrayView,
+    ) -> Result<MatchResult, MatchError> {
+        const LARGE: [(i32, i32); 8] = [
+            (0, -2),
+            (-1, -1),
+            (1, -1),
+            (-2, 0),
+            (2, 0),
+            (-1, 1),
+            (1, 1),
+            (0, 2),
+        ];
+        const SMALL: [(i32, i32); 4] = [(0, -1), (-1, 0), (1, 0), (0, 1)];
+        self.check(reference, window)?;
+        self.begin_sparse(reference);
+        let p = self.params.search_range_px as i32;
+        let mut centre = (0i32, 0i32);
+        let mut best = self.eval(reference, window, 0, 0);
+        loop {
+            let mut next = centre;
+            for (ox, oy) in LARGE {
+                let (x, y) = (centre.0 + ox, centre.1 + oy);
+                if x.abs() > p || y.abs() > p {
+                    continue;
+                }
+                let c = self.eval(reference, window, x, y);
+                if c < best {
+                    best = c;
+                    next = (x, y);
+                }
+            }
+            if next == centre {
+                break;
+            }
+            centre = next;
+        }
+        let mut next = centre;
+        for (ox, oy) in SMALL {
+            let (x, y) = (centre.0 + ox, centre.1 + oy);
+            if x.abs() > p || y.abs() > p {
+                continue;
+            }
+            let c = self.eval(reference, window, x, y);
+            if c < best {
+                best = c;
+                next = (x, y);
+            }
+        }
+        Ok(self.analyse(SearchMethod::Diamond, next, reference, window))
+    }
+
+    fn begin_sparse(&mut self, reference: &GrayView) {
+        self.surface.fill(NOT_EVALUATED);
+        self.evaluations = 0;
+        if self.params.block_size_px == 16 {
+            sad::pack_block16(reference, &mut self.block);
+        }
+    }
+
+    /// Memoised SAD at motion (dx, dy), which must lie inside the window.
+    fn eval(&mut self, reference: &GrayView, window: &GrayView, dx: i32, dy: i32) -> u32 {
+        let p = self.params.search_range_px as i32;
+        let shifts = self.params.shifts();
+        let (ox, oy) = ((dx + p) as usize, (dy + p) as usize);
+        let idx = oy * shifts + ox;
+        let cached = self.surface[idx];
+        if cached != NOT_EVALUATED {
+            return cached;
+        }
+        let n = self.params.block_size_px;
+        let c = if n == 16 {
+            sad::sad16(self.kernel, &self.block, reference, window, ox, oy)
+        } else {
+            sad::sad_scalar(reference, window, n, ox, oy)
+        };
+        self.surface[idx] = c;
+        self.evaluations += 1;
+        c
+    }
+
+    /// Minimum of the full surface; ties go to the smallest |d|², then to
+    /// raster order, so the zero vector wins on flat surfaces and every kernel
+    /// (which produce identical surfaces) gives the same answer.
+    fn argmin_full(&self) -> (i32, i32) {
+        let p = self.params.search_range_px as i32;
+        let shifts = self.params.shifts();
+        let costs = &self.surface[..shifts * shifts];
+        // Two passes: a branch-free minimum, then the tie-break among the
+        // (few) entries that reach it.
+        let min = costs.iter().fold(u32::MAX, |m, &c| m.min(c));
+        let mut best = (i32::MAX, 0i32, 0i32);
+        for (idx, _) in costs.iter().enumerate().filter(|&(_, &c)| c == min) {
+            let dx = (idx % shifts) as i32 - p;
+            let dy = (idx / shifts) as i32 - p;
+            let r2 = dx * dx + dy * dy;
+            if r2 < best.0 {
+                best = (r2, dx, dy);
+            }
+        }
+        (best.1, best.2)
+    }
+
+    fn analyse(
+        &mut self,
+        method: SearchMethod,
+        best: (i32, i32),
+        reference: &GrayView,
+        window: &GrayView,
+    ) -> MatchResult {
+        let p = self.params.search_range_px as i32;
+        let shifts = self.params.shifts();
+        let n = self.params.block_size_px;
+        let (bx, by) = best;
+        // Fast searches may not have evaluated every neighbour the analysis needs.
+        for oy in -1..=1 {
+            for ox in -1..=1 {
+                let (x, y) = (bx + ox, by + oy);
+                if x.abs() <= p && y.abs() <= p {
+                    self.eval(reference, window, x, y);
+                }
+            }
+        }
+        let n2 = (n * n) as f64;
+        let mean_sad = self.mean_sad();
+        let params = self.params;
+        let a = &params.ambiguity;
+        let surface = self.cost_surface();
+        let min_sad = surface.sad(bx, by).unwrap_or(0);
+        let c0 = min_sad as f64 / n2;
+        let at = |ox: i32, oy: i32| surface.mad(bx + ox, by + oy);
+        let (cxx, cyy, cxy) = analysis::local_curvature(c0, &at);
+        let (slope_weak, slope_strong, cone_direction) = analysis::cone_fit(c0, &at);
+
+        let (source, spread_weak, spread_strong, weak_direction, weak_ambiguous, all_ambiguous) =
+            if method == SearchMethod::Full {
+                let mean_delta_sad = mean_sad - min_sad as f64;
+                let (sw, ss, dir) = analysis::valley_moments(
+                    surface.raw(),
+                    shifts,
+                    min_sad,
+                    (a.valley_fraction * mean_delta_sad) as u32,
+                );
+                let limit = a.max_spread_px.min(0.5 * shifts as f64 / 12f64.sqrt());
+                let all = mean_delta_sad / n2 < a.min_contrast_mad || ss > limit;
+                (
+                    AmbiguitySource::ValleyMoments,
+                    Some(sw),
+                    Some(ss),
+                    dir,
+                    all || sw > limit,
+                    all,
+                )
+            } else {
+                let all = slope_strong < a.min_slope_mad;
+                let weak = all
+                    || slope_weak < a.min_slope_mad
+                    || slope_weak < a.min_slope_ratio * slope_strong;
+                (
+                    AmbiguitySource::LocalConeFit,
+                    None,
+                    None,
+                    cone_direction,
+                    weak,
+                    all,
+                )
+            };
+        let ambiguous_x =
+            all_ambiguous || (weak_ambiguous && weak_direction.x.abs() > a.axis_tolerance);
+        let ambiguous_y =
+            all_ambiguous || (weak_ambiguous && weak_direction.y.abs() > a.axis_tolerance);
+        let ambiguity = Ambiguity {
+            source,
+            curvature_x_mad: cxx,
+            curvature_y_mad: cyy,
+            curvature_xy_mad: cxy,
+            slope_weak_mad: slope_weak,
+            slope_strong_mad: slope_strong,
+            spread_weak_px: spread_weak,
+            spread_strong_px: spread_strong,
+            weak_direction,
+            weak_direction_ambiguous: weak_ambiguous,
+            all_ambiguous,
+            ambiguous_x,
+            ambiguous_y,
+        };
+
+        // Parabolic sub-pixel fit per axis, only where the axis is determined
+        // and the three samples form a convex parabola.
+        let refine = |minus: Option<f64>, plus: Option<f64>, ambiguous: bool| -> f64 {
+            match (minus, plus) {
+                (Some(m), Some(q)) if !ambiguous => {
+                    let denom = m - 2.0 * c0 + q;
+                    if denom > 0.0 {
+                        (0.5 * (m - q) / denom).clamp(-0.5, 0.5)
+                    } else {
+                        0.0
+                    }
+                }
+                _ => 0.0,
+            }
+        };
+        let sub_x = refine(at(-1, 0), at(1, 0), ambiguous_x);
+        let sub_y = refine(at(0, -1), at(0, 1), ambiguous_y);
+
+        let on_border_x = bx.abs() == p;
+        let on_border_y = by.abs() == p;
+        let out_of_range = if all_ambiguous {
+            false
+        } else if weak_ambiguous {
+            if !ambiguous_x {
+                // Tangent along y (within the axis tolerance): x is the normal.
+                on_border_x
+            } else if !ambiguous_y {
+                on_border_y
+            } else {
+                // Oblique edge: is there a grid step of room beyond n·d?
+                let s = ambiguity.strong_direction();
+                let u = s.x * bx as f64 + s.y * by as f64;
+                let reach = p as f64 * (s.x.abs() + s.y.abs());
+                let step = s.x.abs().max(s.y.abs());
+                u.abs() > reach - step + 1e-9
+            }
+        } else {
+            on_border_x || on_border_y
+        };
+
+        let distinctiveness = if mean_sad <= 0.0 {
+            1.0
+        } else {
+            (min_sad as f64 / mean_sad).min(1.0)
+        };
+        let activity = if n == 16 {
+            // Re-pack: the scalar full search never packs the block.
+            sad::pack_block16(reference, &mut self.block);
+            let sum = sad::block16_sums(self.kernel, &self.block, None);
+            let mean = ((sum + 128) / 256) as u8;
+            sad::block16_sums(self.kernel, &self.block, Some(mean)) as f64 / 256.0
+        } else {
+            block_activity(reference, n)
+        };
+        let residual_ratio = if activity > 0.0 { c0 / activity } else { 1.0 };
+        MatchResult {
+            method,
+            kernel: self.kernel,
+            motion: MotionVector {
+                dx_px: bx,
+                dy_px: by,
+            },
+            min_sad,
+            min_mad: c0,
+            subpixel_px: Vector2::new(bx as f64 + sub_x, by as f64 + sub_y),
+            ambiguity,
+            on_border_x,
+            on_border_y,
+            distinctiveness,
+            residual_ratio,
+            weak_match: distinctiveness > params.weak_match_ratio
+                || residual_ratio > params.max_residual_ratio,
+            out_of_range,
+            evaluations: self.evaluations,
+        }
+    }
+
+    /// Mean SAD over the evaluated entries (0 if none).
+    fn mean_sad(&self) -> f64 {
+        let shifts = self.params.shifts();
+        let costs = &self.surface[..shifts * shifts];
+        let (sum, count) = if self.evaluations == costs.len() {
+            // Full surface: a plain (vectorisable) sum.
+            (
+                costs.iter().map(|&c| c as u64).sum::<u64>(),
+                costs.len() as u64,
+            )
+        } else {
+            costs
+                .iter()
+                .filter(|&&c| c != NOT_EVALUATED)
+                .fold((0u64, 0u64), |(s, n), &c| (s + c as u64, n + 1))
+        };
+        if count == 0 {
+            0.0
+        } else {
+            sum as f64 / count as f64
+        }
+    }
+}
+
+/// Mean absolute deviation of the reference block from its rounded mean
+/// (grey levels): the structure a match has to explain. Integer arithmetic,
+/// so it equals the `psadbw` version used for N = 16.
+fn block_activity(reference: &GrayView, n: usize) -> f64 {
+    let mut sum = 0u32;
+    for y in 0..n {
+        sum += reference.row_unchecked(y)[..n]
+            .iter()
+            .map(|&v| v as u32)
+            .sum::<u32>();
+    }
+    let n2 = (n * n) as u32;
+    let mean = ((sum + n2 / 2) / n2) as u8;
+    let mut dev = 0u32;
+    for y in 0..n {
+        dev += reference.row_unchecked(y)[..n]
+            .iter()
+            .map(|&v| v.abs_diff(mean) as u32)
+            .sum::<u32>();
+    }
+    dev as f64 / n2 as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejects_bad_parameters() {
+        let p = MatchParams {
+            block_size_px: 0,
+            ..MatchParams::default()
+        };
+        assert_eq!(Matcher::new(p).unwrap_err(), MatchError::BlockSize(0));
+        let p = MatchParams {
+            search_range_px: 0,
+            ..MatchParams::default()
+        };
+        assert_eq!(Matcher::new(p).unwrap_err(), MatchError::SearchRange(0));
+        let p = MatchParams {
+            weak_match_ratio: f64::NAN,
+            ..MatchParams::default()
+        };
+        assert!(matches!(
+            Matcher::new(p).unwrap_err(),
+            MatchError::Threshold { .. }
+        ));
+    }
+
+    #[test]
+    fn rejects_wrong_sizes() {
+        let mut m = Matcher::new(MatchParams::default()).unwrap();
+        let data = vec![0u8; 28 * 28];
+        let window = GrayView::packed(&data, 28, 28).unwrap();
+        let small = GrayView::packed(&data, 15, 16).unwrap();
+        assert!(matches!(
+            m.full_search(&small, &window),
+            Err(MatchError::ReferenceSize { .. })
+        ));
+        let block = GrayView::packed(&data, 16, 16).unwrap();
+        let narrow = GrayView::packed(&data, 27, 28).unwrap();
+        assert!(matches!(
+            m.diamond_search(&block, &narrow),
+            Err(MatchError::WindowSize { .. })
+        ));
+    }
+
+    #[test]
+    fn flat_block_is_fully_ambiguous_and_picks_zero() {
+        let mut m = Matcher::new(MatchParams::default()).unwrap();
+        let data = vec![100u8; 28 * 28];
+        let window = GrayView::packed(&data, 28, 28).unwrap();
+        let block = window.sub_view(6, 6, 16, 16).unwrap();
+        let r = m.full_search(&block, &window).unwrap();
+        assert_eq!(r.motion, MotionVector::default());
+        assert!(r.ambiguity.all_ambiguous);
+        assert!(r.weak_match);
+        assert!(!r.out_of_range);
+    }
+}
