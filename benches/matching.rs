@@ -4,7 +4,10 @@
 //!
 //! Criterion reports its own statistics; afterwards a summary measures the
 //! median per-block time of each variant over batches of 64 different blocks
-//! and prints the speed-ups against the scalar reference.
+//! and prints the speed-ups against the scalar reference (and of the fast
+//! searches against the analysed full search). The target applies to the
+//! SAD search itself (`full_surface`); `full_search_analysed` is reported
+//! beside it.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -133,21 +136,32 @@ fn main() {
 
     println!("\nmedian per 16x16 block, p = 6, over {BLOCKS} blocks x 301 batches:");
     let mut scalar_ns = None;
+    let mut analysed_ns = None;
     for (name, mut run) in variants() {
         let ns = median_per_block_ns(&mut run, &av, &bv, &pairs);
         let base = *scalar_ns.get_or_insert(ns);
+        if name.starts_with("full_search_analysed") {
+            analysed_ns = Some(ns);
+        }
         let is_full = name.starts_with("full_surface") || name.starts_with("full_search");
-        let target = if is_full && !name.ends_with("/scalar") {
+        let extra = if is_full && !name.ends_with("/scalar") {
             format!(
                 "  target <= {TARGET_NS:.0} ns: {}",
                 if ns <= TARGET_NS { "met" } else { "MISSED" }
             )
+        } else if let (false, Some(full)) = (is_full, analysed_ns) {
+            format!("  {:.2}x faster than the analysed full search", full / ns)
         } else {
             String::new()
         };
         println!(
-            "  {name:<32} {ns:>8.1} ns   speed-up vs scalar full search {:>5.2}x{target}",
+            "  {name:<32} {ns:>8.1} ns   speed-up vs scalar full surface {:>5.2}x{extra}",
             base / ns
         );
     }
+    println!(
+        "  (full_surface = the SAD search alone; full_search_analysed adds argmin, \
+         sub-pixel fit, ambiguity and flags; fast searches include the same analysis \
+         minus the valley moments)"
+    );
 }

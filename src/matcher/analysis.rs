@@ -242,11 +242,12 @@ pub(crate) fn valley_moments(
         let y = y as u64;
         let (mut rw, mut rx, mut rxx) = (0u64, 0u64, 0u64);
         for (x, &c) in row.iter().enumerate() {
+            // 32 x 32 -> 64-bit products (pmuludq when vectorised).
             let w = limit.saturating_sub(c) as u64;
-            let x = x as u64;
+            let x = x as u32;
             rw += w;
-            rx += w * x;
-            rxx += w * x * x;
+            rx += w * x as u64;
+            rxx += w * (x * x) as u64;
         }
         sw += rw;
         sx += rx;

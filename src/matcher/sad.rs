@@ -91,10 +91,22 @@ pub(crate) fn sad_scalar(
     for y in 0..n {
         let r = &reference.row_unchecked(y)[..n];
         let w = &window.row_unchecked(oy + y)[ox..ox + n];
-        total += r
+        // Chunks of 16 summed in u16 (16 · 255 < 2^16) let the compiler use
+        // 16-bit vector lanes; the arithmetic is exact either way.
+        let mut rc = r.chunks_exact(16);
+        let mut wc = w.chunks_exact(16);
+        for (a, b) in (&mut rc).zip(&mut wc) {
+            total += a
+                .iter()
+                .zip(b)
+                .map(|(&p, &q)| p.abs_diff(q) as u16)
+                .sum::<u16>() as u32;
+        }
+        total += rc
+            .remainder()
             .iter()
-            .zip(w)
-            .map(|(&a, &b)| a.abs_diff(b) as u32)
+            .zip(wc.remainder())
+            .map(|(&p, &q)| p.abs_diff(q) as u32)
             .sum::<u32>();
     }
     total

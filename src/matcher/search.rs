@@ -552,7 +552,14 @@ impl Matcher {
         let surface = self.cost_surface();
         let min_sad = surface.sad(bx, by).unwrap_or(0);
         let c0 = min_sad as f64 / n2;
-        let at = |ox: i32, oy: i32| surface.mad(bx + ox, by + oy);
+        // The 3x3 neighbourhood in MAD, looked up once (None outside the window).
+        let inv_n2 = 1.0 / n2;
+        let mut hood = [None; 9];
+        for (k, h) in hood.iter_mut().enumerate() {
+            let (ox, oy) = (k as i32 % 3 - 1, k as i32 / 3 - 1);
+            *h = surface.sad(bx + ox, by + oy).map(|v| v as f64 * inv_n2);
+        }
+        let at = |ox: i32, oy: i32| hood[((oy + 1) * 3 + ox + 1) as usize];
         let (cxx, cyy, cxy) = analysis::local_curvature(c0, &at);
         let (slope_weak, slope_strong, cone_direction) = analysis::cone_fit(c0, &at);
 
