@@ -209,11 +209,13 @@ fn max_abs_diff(a: &GrayImage, b: &GrayImage) -> (u8, f64) {
     (worst, differing as f64 / a.as_raw().len() as f64)
 }
 
-/// Our float IDCT rounds once at the end; zune-jpeg uses a fixed-point
-/// integer IDCT (stb_image style, 12-bit constants) with intermediate
-/// rounding, so individual pixels may differ by one grey level, and by two
-/// where both passes' rounding errors add up. The bound asserted is ±2; the
-/// measured worst case and the fraction of differing pixels are printed.
+/// ±1 grey level. Our decoder uses a float IDCT (error ~1e-5, see the DCT
+/// test) and rounds once; zune-jpeg (inside the image crate) uses a
+/// fixed-point integer IDCT that rounds intermediate results. IEEE 1180,
+/// the accuracy standard for JPEG/MPEG IDCTs, bounds a compliant integer
+/// IDCT's peak error at 1 against the exact transform, so ±1 is the expected
+/// difference; measured: max 1 on every stream here, with about 1–2 % of the
+/// pixels differing at all.
 #[test]
 fn image_crate_decodes_our_stream_to_the_same_pixels() {
     let mut dec = JpegDecoder::new();
@@ -246,7 +248,7 @@ fn image_crate_decodes_our_stream_to_the_same_pixels() {
          at most {:.2}% of pixels differ",
         100.0 * frac_all
     );
-    assert!(worst_all <= 2, "max difference {worst_all}");
+    assert!(worst_all <= 1, "max difference {worst_all}");
 }
 
 #[test]
@@ -259,9 +261,44 @@ fn our_decoder_reads_the_image_crate_encoder() {
             .unwrap();
         let ours = JpegDecoder::new().decode(&jpeg).unwrap();
         let theirs = decode_with_image_crate(&jpeg);
-        let (worst, _) = max_abs_diff(&ours, &theirs);
-        assert!(worst <= 2, "q{q}: max difference {worst}");
+        let (worst, frac) = max_abs_diff(&ours, &theirs);
+        println!(
+            "image-crate stream q{q}: ours vs image decoder max |diff| {worst}, {:.2}% differ",
+            100.0 * frac
+        );
+        // Same ±1 argument as above.
+        assert!(worst <= 1, "q{q}: max difference {worst}");
         assert!(psnr(&frame, &ours) > 30.0);
+    }
+}
+
+#[test]
+fn restart_markers_decode_to_the_same_image() {
+    let frame = synth::camera_like_frame(61, 45, 12, 1.0);
+    let view = GrayView::from_image(&frame).unwrap();
+    let (plain, _) = JpegEncoder::new(85).unwrap().encode(&view).unwrap();
+    let mut dec = JpegDecoder::new();
+    let reference = dec.decode(&plain).unwrap();
+    for interval in [1u16, 3, 7, 100] {
+        let (jpeg, _) = JpegEncoder::new(85)
+            .unwrap()
+            .with_restart_interval(interval)
+            .encode(&view)
+            .unwrap();
+        let blocks = 8 * 6;
+        let expected_markers = (blocks - 1) / interval as usize;
+        let markers = jpeg
+            .windows(2)
+            .filter(|p| p[0] == 0xFF && (0xD0..=0xD7).contains(&p[1]))
+            .count();
+        assert_eq!(markers, expected_markers, "interval {interval}");
+        // Restarts change only the entropy-coded layout, not the coefficients.
+        assert_eq!(dec.decode(&jpeg).unwrap(), reference, "interval {interval}");
+        let (worst, _) = max_abs_diff(&reference, &decode_with_image_crate(&jpeg));
+        assert!(
+            worst <= 1,
+            "interval {interval}: image crate differs by {worst}"
+        );
     }
 }
 

@@ -49,6 +49,8 @@ pub struct JpegEncoder {
     dc: HuffmanEncoder,
     ac: HuffmanEncoder,
     offset_scratch: Vec<u8>,
+    /// MCUs (blocks) between restart markers; 0 = none.
+    restart_interval: u16,
 }
 
 /// Index in the transposed layout (u * 8 + v) of natural index v * 8 + u.
@@ -95,7 +97,16 @@ impl JpegEncoder {
             dc: HuffmanEncoder::new(&DC_LUMINANCE_BITS, &DC_LUMINANCE_VALUES)?,
             ac: HuffmanEncoder::new(&AC_LUMINANCE_BITS, &AC_LUMINANCE_VALUES)?,
             offset_scratch: Vec::new(),
+            restart_interval: 0,
         })
+    }
+
+    /// Emits a restart marker (RSTn, with a DRI segment in the header) every
+    /// `blocks` blocks; 0 disables them (the default). Restarts bound the
+    /// damage of a transmission error to one interval, for a few bytes each.
+    pub fn with_restart_interval(mut self, blocks: u16) -> Self {
+        self.restart_interval = blocks;
+        self
     }
 
     /// The quality setting.
@@ -173,8 +184,16 @@ impl JpegEncoder {
         let mut block = [0f32; 64];
         let mut zz = [0i16; 64];
         let mut prev_dc = 0i32;
+        let interval = self.restart_interval as usize;
+        let mut count = 0usize;
         for by in 0..h.div_ceil(8) {
             for bx in 0..w.div_ceil(8) {
+                if interval > 0 && count > 0 && count.is_multiple_of(interval) {
+                    // Byte-align, emit RSTn (n cycles 0..7), reset the DC predictor.
+                    writer = writer.restart(((count / interval - 1) % 8) as u8);
+                    prev_dc = 0;
+                }
+                count += 1;
                 Self::load_block(image, bx, by, &mut block);
                 self.transform_quantize(&mut block, &mut zz);
                 self.encode_block(&zz, &mut prev_dc, &mut writer);
@@ -291,6 +310,11 @@ impl JpegEncoder {
         out.push(0x10);
         out.extend_from_slice(&AC_LUMINANCE_BITS);
         out.extend_from_slice(&AC_LUMINANCE_VALUES);
+        // DRI: restart interval in MCUs (one block each for one component).
+        if self.restart_interval > 0 {
+            let [ri_h, ri_l] = self.restart_interval.to_be_bytes();
+            out.extend_from_slice(&[0xFF, 0xDD, 0x00, 0x04, ri_h, ri_l]);
+        }
         // SOS: 1 component (id 1, DC 0 / AC 0), spectral 0..63, no approximation.
         out.extend_from_slice(&[0xFF, 0xDA, 0x00, 0x08, 0x01, 0x01, 0x00, 0x00, 0x3F, 0x00]);
     }

@@ -181,11 +181,23 @@ impl<'a> BitWriter<'a> {
     }
 
     /// Pads the last byte with 1-bits (T.81 F.1.2.3) so no marker is faked.
-    pub(crate) fn finish(mut self) {
+    fn pad(&mut self) {
         if self.nbits > 0 {
             let pad = 8 - self.nbits;
             self.put((1 << pad) - 1, pad);
         }
+    }
+
+    /// Pads, ends the segment.
+    pub(crate) fn finish(mut self) {
+        self.pad();
+    }
+
+    /// Pads, appends restart marker RSTn (n in 0..8) and continues after it.
+    pub(crate) fn restart(mut self, n: u8) -> Self {
+        self.pad();
+        self.out.extend_from_slice(&[0xFF, 0xD0 + (n & 7)]);
+        self
     }
 }
 
