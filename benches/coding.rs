@@ -136,8 +136,8 @@ fn main() {
     c.bench_function("coding/dct_quant_8x8/rustdct_planned", |b| {
         let mut i = 0;
         b.iter(|| {
-            let mut blk = blocks[i % blocks.len()];
-            i += 1;
+            i = if i + 1 == blocks.len() { 0 } else { i + 1 };
+            let mut blk = blocks[i];
             enc.transform_quantize(black_box(&mut blk), &mut zz);
             black_box(zz[0])
         })
@@ -146,8 +146,8 @@ fn main() {
     c.bench_function("coding/dct_quant_8x8/naive_separable", |b| {
         let mut i = 0;
         b.iter(|| {
-            let blk = &blocks[i % blocks.len()];
-            i += 1;
+            i = if i + 1 == blocks.len() { 0 } else { i + 1 };
+            let blk = &blocks[i];
             naive.run(black_box(blk), &mut zz);
             black_box(zz[0])
         })

@@ -72,8 +72,47 @@ impl Default for Dct8 {
     }
 }
 
+/// In-place 8x8 transpose. On x86_64 (where SSE is part of the baseline,
+/// so no runtime detection is needed) as four 4x4 register transposes.
 #[inline]
 fn transpose8(b: &mut [f32; 64]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE is always available on x86_64; every load and store
+        // addresses 4 floats at (row, col) with row < 8 and col in {0, 4}
+        // inside the 64-float array.
+        unsafe {
+            let p = b.as_mut_ptr();
+            let load = |r: usize, c: usize| _mm_loadu_ps(p.add(r * 8 + c));
+            // Quadrant (R, C) holds rows 4R..4R+4, columns 4C..4C+4.
+            let mut q = [[[_mm_setzero_ps(); 4]; 2]; 2];
+            for (qr, quad_row) in q.iter_mut().enumerate() {
+                for (qc, quad) in quad_row.iter_mut().enumerate() {
+                    let [r0, r1, r2, r3] = [0, 1, 2, 3].map(|i| load(4 * qr + i, 4 * qc));
+                    let t0 = _mm_unpacklo_ps(r0, r1);
+                    let t1 = _mm_unpacklo_ps(r2, r3);
+                    let t2 = _mm_unpackhi_ps(r0, r1);
+                    let t3 = _mm_unpackhi_ps(r2, r3);
+                    *quad = [
+                        _mm_movelh_ps(t0, t1),
+                        _mm_movehl_ps(t1, t0),
+                        _mm_movelh_ps(t2, t3),
+                        _mm_movehl_ps(t3, t2),
+                    ];
+                }
+            }
+            // Transposed quadrant (R, C) goes to (C, R).
+            for (qr, quad_row) in q.iter().enumerate() {
+                for (qc, quad) in quad_row.iter().enumerate() {
+                    for (i, v) in quad.iter().enumerate() {
+                        _mm_storeu_ps(p.add((4 * qc + i) * 8 + 4 * qr), *v);
+                    }
+                }
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
     for r in 0..8 {
         for c in (r + 1)..8 {
             b.swap(r * 8 + c, c * 8 + r);
@@ -168,6 +207,17 @@ mod tests {
             ours.plan
                 .process_dct3_with_scratch(&mut d, &mut ours.scratch);
             assert_eq!(a, d);
+        }
+    }
+
+    #[test]
+    fn transpose_is_a_transpose() {
+        let mut b: [f32; 64] = std::array::from_fn(|i| i as f32);
+        transpose8(&mut b);
+        for r in 0..8 {
+            for c in 0..8 {
+                assert_eq!(b[r * 8 + c], (c * 8 + r) as f32);
+            }
         }
     }
 
