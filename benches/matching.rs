@@ -3,8 +3,8 @@
 //! and diamond search. Target (issue 6): full search <= 0.6 µs per block.
 //!
 //! Criterion reports its own statistics; afterwards a summary measures the
-//! median per-block time of each variant over batches of 64 different blocks
-//! and prints the speed-ups against the scalar reference (and of the fast
+//! median per-block time of each variant over batches of 64 different blocks,
+//! in several passes over all variants, and prints the speed-ups against the scalar reference (and of the fast
 //! searches against the analysed full search). The target applies to the
 //! SAD search itself (`full_surface`); `full_search_analysed` is reported
 //! beside it.
@@ -87,7 +87,20 @@ fn variants() -> Vec<(String, Run)> {
     out
 }
 
-fn median_per_block_ns(run: &mut Run, a: &GrayView, b: &GrayView, pairs: &[Pair]) -> f64 {
+/// Median per-block time of every variant, sampled in several passes over
+/// all variants (each pass: a warm-up, then a run of batches per variant),
+/// so a load spike from another process does not land on one variant only.
+/// Runs within a pass stay long enough (tens of batches) to amortise the
+/// AVX frequency/power-up transitions that a batch-by-batch interleave
+/// would charge to every variant.
+fn medians_ns(
+    runs: &mut [(String, Run)],
+    a: &GrayView,
+    b: &GrayView,
+    pairs: &[Pair],
+    passes: usize,
+    batches_per_pass: usize,
+) -> Vec<f64> {
     let views: Vec<(GrayView, GrayView)> = pairs
         .iter()
         .map(|&(bx, by, wx, wy)| {
@@ -97,22 +110,30 @@ fn median_per_block_ns(run: &mut Run, a: &GrayView, b: &GrayView, pairs: &[Pair]
             )
         })
         .collect();
-    for _ in 0..200 {
-        for (blk, win) in &views {
-            run(blk, win);
+    let mut samples = vec![Vec::with_capacity(passes * batches_per_pass); runs.len()];
+    for _ in 0..passes {
+        for ((_, run), s) in runs.iter_mut().zip(samples.iter_mut()) {
+            for _ in 0..20 {
+                for (blk, win) in &views {
+                    run(blk, win);
+                }
+            }
+            for _ in 0..batches_per_pass {
+                let t0 = Instant::now();
+                for (blk, win) in &views {
+                    run(blk, win);
+                }
+                s.push(t0.elapsed().as_nanos() as f64 / views.len() as f64);
+            }
         }
     }
-    let mut samples: Vec<f64> = (0..301)
-        .map(|_| {
-            let t0 = Instant::now();
-            for (blk, win) in &views {
-                run(blk, win);
-            }
-            t0.elapsed().as_nanos() as f64 / views.len() as f64
+    samples
+        .into_iter()
+        .map(|mut s| {
+            s.sort_by(f64::total_cmp);
+            s[s.len() / 2]
         })
-        .collect();
-    samples.sort_by(f64::total_cmp);
-    samples[samples.len() / 2]
+        .collect()
 }
 
 fn main() {
@@ -134,15 +155,18 @@ fn main() {
     }
     c.final_summary();
 
-    println!("\nmedian per 16x16 block, p = 6, over {BLOCKS} blocks x 301 batches:");
-    let mut scalar_ns = None;
-    let mut analysed_ns = None;
-    for (name, mut run) in variants() {
-        let ns = median_per_block_ns(&mut run, &av, &bv, &pairs);
-        let base = *scalar_ns.get_or_insert(ns);
-        if name.starts_with("full_search_analysed") {
-            analysed_ns = Some(ns);
-        }
+    println!(
+        "\nmedian per 16x16 block, p = 6, batches of {BLOCKS} blocks, 5 passes x 101 batches:"
+    );
+    let mut runs = variants();
+    let medians = medians_ns(&mut runs, &av, &bv, &pairs, 5, 101);
+    let scalar_ns = medians[0];
+    let analysed_ns = runs
+        .iter()
+        .zip(&medians)
+        .find(|((name, _), _)| name.starts_with("full_search_analysed"))
+        .map(|(_, &ns)| ns);
+    for ((name, _), &ns) in runs.iter().zip(&medians) {
         let is_full = name.starts_with("full_surface") || name.starts_with("full_search");
         let extra = if is_full && !name.ends_with("/scalar") {
             format!(
@@ -156,7 +180,7 @@ fn main() {
         };
         println!(
             "  {name:<32} {ns:>8.1} ns   speed-up vs scalar full surface {:>5.2}x{extra}",
-            base / ns
+            scalar_ns / ns
         );
     }
     println!(
