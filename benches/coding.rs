@@ -103,20 +103,26 @@ impl NaiveDct {
     }
 }
 
-fn median_ns(mut f: impl FnMut(), per_call: usize, samples: usize) -> f64 {
-    for _ in 0..20 {
+/// Appends `samples` timings (ns per call) of `f` to `out`, after a warm-up.
+fn sample_ns(out: &mut Vec<f64>, mut f: impl FnMut(), per_call: usize, samples: usize) {
+    for _ in 0..10 {
         f();
     }
-    let mut v: Vec<f64> = (0..samples)
-        .map(|_| {
-            let t0 = Instant::now();
-            f();
-            t0.elapsed().as_nanos() as f64 / per_call as f64
-        })
-        .collect();
+    out.extend((0..samples).map(|_| {
+        let t0 = Instant::now();
+        f();
+        t0.elapsed().as_nanos() as f64 / per_call as f64
+    }));
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
+
+/// Passes over all summary measurements: a load spike from another process
+/// then spreads over every measurement instead of landing on one.
+const PASSES: usize = 5;
 
 fn main() {
     let blocks = blocks();
@@ -162,27 +168,6 @@ fn main() {
 
     // Summary medians.
     let n = blocks.len();
-    let ours = median_ns(
-        || {
-            for blk in &blocks {
-                let mut b = *blk;
-                enc.transform_quantize(&mut b, &mut zz);
-                black_box(zz[0]);
-            }
-        },
-        n,
-        301,
-    );
-    let naive_ns = median_ns(
-        || {
-            for blk in &blocks {
-                naive.run(blk, &mut zz);
-                black_box(zz[0]);
-            }
-        },
-        n,
-        301,
-    );
     // The planner's Arc<dyn TransformType2And3> (dynamic dispatch, planned
     // once), with the same scaling and quantizer as the codec.
     let mut planner = DctPlanner::<f32>::new();
@@ -206,61 +191,108 @@ fn main() {
                 *o = (c * r).round() as i16;
             }
         };
-    let dyn_ns = median_ns(
-        || {
-            for blk in &blocks {
-                dyn_block(blk, &mut zz, planned.as_ref());
-                black_box(zz[0]);
-            }
-        },
-        n,
-        301,
-    );
-    let replanned = median_ns(
-        || {
-            for blk in &blocks[..32] {
-                // A fresh planner and plan per block (what "plan once" avoids).
-                let mut p = DctPlanner::<f32>::new();
-                let plan = p.plan_dct2(8);
-                dyn_block(blk, &mut zz, plan.as_ref());
-                black_box(zz[0]);
-            }
-        },
-        32,
-        101,
-    );
-    let encode_ns = median_ns(
-        || {
-            enc.encode_into(&view, &mut jpeg).unwrap();
-        },
-        1,
-        201,
-    );
-    let decode_ns = median_ns(
-        || {
-            dec.decode_into(&jpeg, &mut pixels).unwrap();
-        },
-        1,
-        201,
-    );
-    let image_encode_ns = median_ns(
-        || {
-            let mut out = Vec::with_capacity(jpeg.len() * 2);
-            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, QUALITY)
-                .encode(frame.as_raw(), 176, 144, image::ExtendedColorType::L8)
-                .unwrap();
-            black_box(out.len());
-        },
-        1,
-        101,
-    );
-    let image_decode_ns = median_ns(
-        || {
-            black_box(image::load_from_memory_with_format(&jpeg, ImageFormat::Jpeg).unwrap());
-        },
-        1,
-        101,
-    );
+    let mut ours: Vec<f64> = Vec::new();
+    let mut naive_ns: Vec<f64> = Vec::new();
+    let mut dyn_ns: Vec<f64> = Vec::new();
+    let mut replanned: Vec<f64> = Vec::new();
+    let mut encode_ns: Vec<f64> = Vec::new();
+    let mut decode_ns: Vec<f64> = Vec::new();
+    let mut image_encode_ns: Vec<f64> = Vec::new();
+    let mut image_decode_ns: Vec<f64> = Vec::new();
+    for _ in 0..PASSES {
+        sample_ns(
+            &mut ours,
+            || {
+                for blk in &blocks {
+                    let mut b = *blk;
+                    enc.transform_quantize(&mut b, &mut zz);
+                    black_box(zz[0]);
+                }
+            },
+            n,
+            60,
+        );
+        sample_ns(
+            &mut naive_ns,
+            || {
+                for blk in &blocks {
+                    naive.run(blk, &mut zz);
+                    black_box(zz[0]);
+                }
+            },
+            n,
+            60,
+        );
+        sample_ns(
+            &mut dyn_ns,
+            || {
+                for blk in &blocks {
+                    dyn_block(blk, &mut zz, planned.as_ref());
+                    black_box(zz[0]);
+                }
+            },
+            n,
+            60,
+        );
+        sample_ns(
+            &mut replanned,
+            || {
+                for blk in &blocks[..32] {
+                    // A fresh planner and plan per block (what "plan once" avoids).
+                    let mut p = DctPlanner::<f32>::new();
+                    let plan = p.plan_dct2(8);
+                    dyn_block(blk, &mut zz, plan.as_ref());
+                    black_box(zz[0]);
+                }
+            },
+            32,
+            20,
+        );
+        sample_ns(
+            &mut encode_ns,
+            || {
+                enc.encode_into(&view, &mut jpeg).unwrap();
+            },
+            1,
+            40,
+        );
+        sample_ns(
+            &mut decode_ns,
+            || {
+                dec.decode_into(&jpeg, &mut pixels).unwrap();
+            },
+            1,
+            40,
+        );
+        sample_ns(
+            &mut image_encode_ns,
+            || {
+                let mut out = Vec::with_capacity(jpeg.len() * 2);
+                image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, QUALITY)
+                    .encode(frame.as_raw(), 176, 144, image::ExtendedColorType::L8)
+                    .unwrap();
+                black_box(out.len());
+            },
+            1,
+            20,
+        );
+        sample_ns(
+            &mut image_decode_ns,
+            || {
+                black_box(image::load_from_memory_with_format(&jpeg, ImageFormat::Jpeg).unwrap());
+            },
+            1,
+            20,
+        );
+    }
+    let ours = median(ours);
+    let naive_ns = median(naive_ns);
+    let dyn_ns = median(dyn_ns);
+    let replanned = median(replanned);
+    let encode_ns = median(encode_ns);
+    let decode_ns = median(decode_ns);
+    let image_encode_ns = median(image_encode_ns);
+    let image_decode_ns = median(image_decode_ns);
     let per_block_encode = encode_ns / 396.0;
 
     println!("\nmedians (this run):");
