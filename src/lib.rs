@@ -6,8 +6,10 @@
 //! speak them (scene files, printed tables, images).
 
 pub mod camera;
+pub mod coding;
 pub mod geometry;
 pub mod hand;
+pub mod matcher;
 pub mod model;
 pub mod planner;
 pub mod report;
