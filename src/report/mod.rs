@@ -6,7 +6,10 @@
 //!   "crate_version": "0.1.0",
 //!   "scene": "default", "scene_path": "scenes/default.toml", "seed": 1,
 //!   "trials": [ { "scene", "object", "seed",
-//!                 "hold": { "held": bool, "cause": "held|slipped|dropped|approach_failed|unreachable|physics_error",
+//!                 "grasp": {"source": "scene"} | {"source": "none_found"} |
+//!                          {"source": "planner", "contacts_mm", "distances_mm", "focus_mm",
+//!                           "focus_offset_mm", "focus_radius_mm", "epsilon", "predicted_hold", "table"},
+//!                 "hold": { "held": bool, "cause": "held|slipped|dropped|approach_failed|unreachable|physics_error|no_grasp",
 //!                           "detail": str,
 //!                           "approach": [ {"touched", "travel_mm", "touch_time_s"} x3 ],
 //!                           "squeeze_force_n": [3], "contact_force_n": [3], "final_contact_force_n": [3],
@@ -100,6 +103,21 @@ pub fn trial_summary(r: &TrialResult) -> String {
         h.cause.as_str().to_uppercase(),
         h.detail
     );
+    if let crate::trial::GraspOrigin::Planner {
+        table,
+        predicted_hold,
+        ..
+    } = &r.grasp
+    {
+        let _ = writeln!(
+            s,
+            "  grasp planned from the camera (open loop), predicted to {}:",
+            if *predicted_hold { "hold" } else { "fail" }
+        );
+        for line in table.lines() {
+            let _ = writeln!(s, "  {line}");
+        }
+    }
     if !h.contact_force_n.is_empty() {
         let f: Vec<String> = h
             .contact_force_n

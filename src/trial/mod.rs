@@ -91,7 +91,10 @@ pub fn run_trial(
         hold,
     };
     if let Some(grasp) = &model.grasp {
-        return Ok(result(GraspOrigin::Scene, run_hold_test(model, grasp, observer)));
+        return Ok(result(
+            GraspOrigin::Scene,
+            run_hold_test(model, grasp, observer),
+        ));
     }
     let cam = plan_from_camera(model, seed).map_err(|source| TrialError::Pipeline {
         scene: model.scene_path.display().to_string(),
