@@ -43,10 +43,12 @@ struct Args {
     frame: Option<PathBuf>,
 }
 
+/// Writes the camera frame and, beside it, `<stem>_features.png` with the features drawn.
 fn write_frame(
     path: &std::path::Path,
     cam: &grasplab::trial::CameraPlan,
-) -> anyhow::Result<PathBuf> {
+    out: &mut impl std::io::Write,
+) -> anyhow::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
@@ -60,7 +62,13 @@ fn write_frame(
     grasplab::vision::draw_features(&cam.frame, &cam.features)
         .save(&overlay)
         .with_context(|| format!("writing {}", overlay.display()))?;
-    Ok(overlay)
+    writeln!(
+        out,
+        "  frame: {}  features: {}",
+        path.display(),
+        overlay.display()
+    )?;
+    Ok(())
 }
 
 fn plan_only(args: &Args, model: &Model, out: &mut impl std::io::Write) -> anyhow::Result<()> {
@@ -95,13 +103,7 @@ fn plan_only(args: &Args, model: &Model, out: &mut impl std::io::Write) -> anyho
             }
         )?;
         if let Some(path) = &args.frame {
-            let overlay = write_frame(path, &cam)?;
-            writeln!(
-                out,
-                "  frame: {}  features: {}",
-                path.display(),
-                overlay.display()
-            )?;
+            write_frame(path, &cam, out)?;
         }
         cam.map
     };
@@ -167,13 +169,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
         if let Some(path) = &args.frame {
             let cam = grasplab::trial::plan_from_camera(&model, seed)
                 .with_context(|| format!("camera view of {}", scene.display()))?;
-            let overlay = write_frame(path, &cam)?;
-            writeln!(
-                out,
-                "  frame: {}  features: {}",
-                path.display(),
-                overlay.display()
-            )?;
+            write_frame(path, &cam, &mut out)?;
         }
         let start = std::time::Instant::now();
         let result = run_trial(&model, seed, &mut NoObserver)?;
