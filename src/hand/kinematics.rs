@@ -174,6 +174,64 @@ impl FingerChain {
         Ok(out)
     }
 
+    /// Inverse kinematics with the distal link at exactly the world angle `psi_rad`: the
+    /// elbow branch closest to `reference` that respects the joint limits. The approach
+    /// path uses it (the distal angle is fixed along the approach line), which spares the
+    /// scan over distal angles of [`Self::inverse`].
+    pub fn inverse_at_distal_angle(
+        &self,
+        tip: Point2<f64>,
+        psi_rad: f64,
+        reference: &JointAngles,
+    ) -> Result<IkSolution, IkError> {
+        if self.n == 2 {
+            let dir = Vector2::new(psi_rad.cos(), psi_rad.sin());
+            return self.inverse(tip, dir, Some(reference));
+        }
+        let sols = self.solve_fixed_distal(tip, psi_rad).map_err(|r| {
+            let reach_max = self.lengths_m[0] + self.lengths_m[1];
+            let reach_min = (self.lengths_m[0] - self.lengths_m[1]).abs();
+            IkError::OutOfReach {
+                distance_mm: r * 1e3,
+                min_mm: reach_min * 1e3,
+                max_mm: reach_max * 1e3,
+            }
+        })?;
+        let mut best: Option<(f64, JointAngles)> = None;
+        let mut closest: Option<(usize, f64)> = None;
+        for q in sols {
+            match self.within_limits(&q) {
+                Ok(()) => {
+                    let cost: f64 = (0..self.n)
+                        .map(|i| wrap_angle(q[i] - reference[i]).powi(2))
+                        .sum();
+                    if best.is_none_or(|(c, _)| cost < c) {
+                        best = Some((cost, q));
+                    }
+                }
+                Err((j, e)) => {
+                    if closest.is_none_or(|(_, ce)| e < ce) {
+                        closest = Some((j, e));
+                    }
+                }
+            }
+        }
+        match best {
+            Some((_, q)) => Ok(IkSolution {
+                angles: q,
+                distal_angle_rad: psi_rad,
+            }),
+            None => {
+                // Both candidates failed a limit, so `closest` is set.
+                let (j, e) = closest.unwrap_or((0, 0.0));
+                Err(IkError::JointLimits {
+                    joint: j + 1,
+                    excess_deg: e.to_degrees(),
+                })
+            }
+        }
+    }
+
     /// Inverse kinematics: joint angles that put the fingertip centre at `tip` with the
     /// distal link pointing along `approach` (world, need not be unit), within the chain's
     /// allowed deviation. Among valid solutions the one closest to `reference` wins
@@ -316,6 +374,19 @@ mod tests {
             let (_, abs) = f.forward(&sol.angles);
             let want = ay.atan2(ax);
             assert!(wrap_angle(abs[2] - want).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn fixed_distal_inverse_matches_the_scanning_inverse() {
+        let f = finger();
+        let target = Point2::new(0.01, 0.005);
+        let sol = f.inverse(target, Vector2::new(0.2, -1.0), None).unwrap();
+        let fixed = f
+            .inverse_at_distal_angle(target, sol.distal_angle_rad, &sol.angles)
+            .unwrap();
+        for j in 0..3 {
+            assert!((fixed.angles[j] - sol.angles[j]).abs() < 1e-12);
         }
     }
 

@@ -199,8 +199,7 @@ pub fn execute_grasp(
             let s = (travel[i] + t.approach_speed_m_s * dt).min(travel_max);
             let c = contacts[i];
             let target = c.tip_at_contact - c.normal * (t.approach_clearance_m - s);
-            let dir = Vector2::new(distal[i].cos(), distal[i].sin());
-            match chains[i].inverse(target, dir, Some(&command[i])) {
+            match chains[i].inverse_at_distal_angle(target, distal[i], &command[i]) {
                 Ok(sol) => {
                     command[i] = sol.angles;
                     travel[i] = s;
