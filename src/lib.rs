@@ -12,6 +12,7 @@ pub mod hand;
 pub mod matcher;
 pub mod model;
 pub mod planner;
+pub mod record;
 pub mod report;
 pub mod rng;
 pub mod trial;

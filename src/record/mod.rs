@@ -1,0 +1,560 @@
+//! Rerun recordings of a trial (`.rrd`), stage by stage.
+//!
+//! Recording sits behind [`Recorder`], an extension of [`TrialObserver`] with the
+//! once-per-trial hooks; tests and batches use [`NoObserver`] (every hook a no-op, so they
+//! pay nothing). [`RerunRecorder`] logs into a [`rerun::RecordingStream`] (a file from
+//! [`RerunRecorder::to_file`], or any stream, e.g. in memory).
+//!
+//! # Entity paths
+//!
+//! | path | what | when |
+//! |---|---|---|
+//! | `world/object` | object polygon at its pose (closed line strip); `world/object/com` | every k-th step |
+//! | `world/hand/palm` | palm origin and the outline through the finger bases | every k-th step |
+//! | `world/hand/f{1,2,3}/links` | joint chain from the simulated link bodies, base → fingertip centre | every k-th step |
+//! | `world/hand/f{1,2,3}/tip` | fingertip disk (circle of radius f_r) | every k-th step |
+//! | `world/contacts/points`, `world/contacts/forces` | contact points, force on the object (arrows, [`FORCE_ARROW_M_PER_N`]) | every k-th step |
+//! | `trial/contact_force_n/f{1,2,3}` | normal force per fingertip, N | every k-th step |
+//! | `trial/drift_mm`, `trial/drift_deg` | object pose relative to the palm since the lift | every k-th step from the lift |
+//! | `trial/phase` | 0 approach, 1 squeeze, 2 settle, 3 disturb | every k-th step |
+//! | `trial/summary` | the outcome as text, final figures | at the end of the trial |
+//! | `camera/frame` | the camera frame (8-bit grey, pixel space) | once, t = 0 |
+//! | `vision/contour`, `vision/vertices`, `vision/segments`, `vision/normals`, `vision/com` | visual features V, world metres | once, t = 0 |
+//! | `planner/regions` | grasp regions | once, t = 0 |
+//! | `planner/grasps/g{k}/{contacts,cones,focus,ball}` | the best grasps (k = 0 is the one a planned trial executes): contacts, friction cones as wedges, focus point F and the ball of radius R | once, t = 0 |
+//!
+//! Timelines: `sim_time` (a duration, the world's simulated seconds) and `step` (physics
+//! steps). The once-per-trial stages are logged at t = 0 and step 0, so the viewer shows
+//! them for the whole trial.
+//!
+//! # Axes
+//!
+//! rerun's 2D view has x right and y down. The world (and vision and planner, which are in
+//! world metres) is y up, so every world point is logged as (x, −y): the viewer shows the
+//! scene as a person looking at the table from above with y up sees it (a view-coordinates
+//! annotation does not exist for 2D views in rerun 0.36). Hover read-outs therefore show
+//! −y. The camera frame stays in pixel space (rows down, as rendered); the camera maps
+//! world +y to rows going down, so the frame appears mirrored top-to-bottom relative to
+//! the world view.
+//!
+//! Not recorded because the stages do not exist yet in the trial: tactile frames
+//! (`tactile/…`), MAD cost surfaces and motion vectors (`matcher/…`), DCT blocks
+//! (`coding/…`), positioning error before/after correction (no closed loop yet).
+
+use std::path::Path;
+
+use nalgebra::{Point2, Vector2};
+use rerun::RecordingStream;
+
+use crate::model::{FINGER_COUNT, Model};
+use crate::trial::{CameraPlan, NoObserver, Phase, TrialError, TrialObserver, TrialResult};
+use crate::world::World;
+
+/// Length of a force arrow per newton, metres (4 N → 20 mm, half the default box).
+pub const FORCE_ARROW_M_PER_N: f64 = 0.005;
+
+/// How many of the best grasps get cones, focus and ball drawn.
+pub const GRASPS_SHOWN: usize = 4;
+
+/// Why a recording failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The recording stream could not be created or refused a message.
+    #[error("rerun: {0}")]
+    Stream(#[from] rerun::RecordingStreamError),
+    /// Flushing the recording to its sink failed.
+    #[error("rerun flush: {0}")]
+    Flush(#[from] rerun::sink::SinkFlushError),
+    /// The trial could not be run.
+    #[error(transparent)]
+    Trial(#[from] TrialError),
+    /// `every_k_steps` was zero.
+    #[error("record every k-th step needs k >= 1")]
+    ZeroStride,
+}
+
+/// A trial observer that also sees the once-per-trial stages.
+///
+/// Every hook defaults to doing nothing, so [`NoObserver`] is a free `Recorder`.
+pub trait Recorder: TrialObserver {
+    /// The camera frame, the visual features and the grasp map, before the hand moves.
+    fn on_camera_plan(&mut self, _model: &Model, _plan: &CameraPlan) {}
+    /// The trial's result, after its last step.
+    fn on_result(&mut self, _result: &TrialResult) {}
+}
+
+impl Recorder for NoObserver {}
+
+/// Options of a [`RerunRecorder`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecordOptions {
+    /// Log the world every k-th physics step (phase changes are always logged).
+    pub every_k_steps: u64,
+}
+
+impl Default for RecordOptions {
+    /// Every 5th step: 100 frames per simulated second at the default 2 ms step, smooth
+    /// in the viewer; see `tests/record.rs` for the measured cost of both choices.
+    fn default() -> Self {
+        Self { every_k_steps: 5 }
+    }
+}
+
+/// Counts of what a recorder logged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RecordStats {
+    /// Physics steps seen.
+    pub steps_seen: u64,
+    /// Steps whose world state was logged.
+    pub steps_logged: u64,
+}
+
+/// Logs a trial into a rerun recording stream.
+pub struct RerunRecorder {
+    rec: RecordingStream,
+    every: u64,
+    fingertip_radius_m: f32,
+    last_phase: Option<Phase>,
+    /// Object centre of mass in the palm frame and relative angle at the lift.
+    lift_reference: Option<(Point2<f64>, f64)>,
+    /// Object polygon in its body frame.
+    object_body: Vec<Point2<f64>>,
+    stats: RecordStats,
+    first_error: Option<rerun::RecordingStreamError>,
+    // Reused per-step buffers (rerun serialises from them; they only grow once).
+    strip: Vec<[f32; 2]>,
+    points: Vec<[f32; 2]>,
+    vectors: Vec<[f32; 2]>,
+}
+
+/// World point (metres, y up) to the viewer's 2D space (metres, y down).
+fn view(p: Point2<f64>) -> [f32; 2] {
+    [p.x as f32, -p.y as f32]
+}
+
+/// World vector to the viewer's 2D space.
+fn view_vec(v: Vector2<f64>) -> [f32; 2] {
+    [v.x as f32, -v.y as f32]
+}
+
+fn phase_index(p: Phase) -> f64 {
+    match p {
+        Phase::Approach => 0.0,
+        Phase::Squeeze => 1.0,
+        Phase::Settle => 2.0,
+        Phase::Disturb => 3.0,
+    }
+}
+
+const FINGER_PATHS: [&str; FINGER_COUNT] = ["f1", "f2", "f3"];
+const FINGER_COLORS: [[u8; 3]; FINGER_COUNT] = [[230, 80, 60], [60, 160, 230], [90, 200, 90]];
+
+fn color(c: [u8; 3]) -> rerun::Color {
+    rerun::Color::from_rgb(c[0], c[1], c[2])
+}
+
+/// Object pose relative to the palm (centre of mass in the palm frame, angle): the
+/// quantity the hold test's drift is measured on.
+fn object_in_palm(world: &World) -> (Point2<f64>, f64) {
+    let palm = world.palm_pose();
+    (
+        palm.inverse_transform_point(world.object_com_in_world()),
+        world.object_pose().angle_rad - palm.angle_rad,
+    )
+}
+
+impl RerunRecorder {
+    /// A recorder logging into `rec`.
+    pub fn new(
+        rec: RecordingStream,
+        model: &Model,
+        options: RecordOptions,
+    ) -> Result<Self, RecordError> {
+        if options.every_k_steps == 0 {
+            return Err(RecordError::ZeroStride);
+        }
+        Ok(Self {
+            rec,
+            every: options.every_k_steps,
+            fingertip_radius_m: model.hand.model.fingertip_radius_m as f32,
+            last_phase: None,
+            lift_reference: None,
+            object_body: model.object.asset.polygon.vertices().to_vec(),
+            stats: RecordStats::default(),
+            first_error: None,
+            strip: Vec::with_capacity(16),
+            points: Vec::with_capacity(8),
+            vectors: Vec::with_capacity(8),
+        })
+    }
+
+    /// A recorder writing the `.rrd` file at `path` (application id `grasplab`).
+    pub fn to_file(
+        path: &Path,
+        model: &Model,
+        options: RecordOptions,
+    ) -> Result<Self, RecordError> {
+        let rec = rerun::RecordingStreamBuilder::new("grasplab").save(path)?;
+        Self::new(rec, model, options)
+    }
+
+    /// What has been logged so far.
+    pub fn stats(&self) -> RecordStats {
+        self.stats
+    }
+
+    /// The underlying stream.
+    pub fn stream(&self) -> &RecordingStream {
+        &self.rec
+    }
+
+    /// Flushes everything to the sink and reports the first error any hook met.
+    pub fn finish(mut self) -> Result<RecordStats, RecordError> {
+        if let Some(e) = self.first_error.take() {
+            return Err(e.into());
+        }
+        self.rec.flush_blocking()?;
+        Ok(self.stats)
+    }
+
+    fn keep(&mut self, r: rerun::RecordingStreamResult<()>) {
+        if let Err(e) = r
+            && self.first_error.is_none()
+        {
+            self.first_error = Some(e);
+        }
+    }
+
+    fn set_time(&self, t_s: f64, step: u64) {
+        self.rec.set_duration_secs("sim_time", t_s);
+        self.rec.set_time_sequence("step", step as i64);
+    }
+
+    fn log_world(&mut self, world: &World, phase: Phase) -> rerun::RecordingStreamResult<()> {
+        let rec = &self.rec;
+        // Object polygon at its current pose, closed.
+        let pose = world.object_pose();
+        self.strip.clear();
+        self.strip.extend(
+            self.object_body
+                .iter()
+                .map(|&p| view(pose.transform_point(p))),
+        );
+        if let Some(&first) = self.strip.first() {
+            self.strip.push(first);
+        }
+        rec.log(
+            "world/object",
+            &rerun::LineStrips2D::new([self.strip.iter().copied()])
+                .with_colors([color([200, 170, 60])]),
+        )?;
+        rec.log(
+            "world/object/com",
+            &rerun::Points2D::new([view(world.object_com_in_world())]).with_radii([0.001f32]),
+        )?;
+
+        // Palm: its origin and the outline through the finger bases.
+        self.strip.clear();
+        self.strip
+            .extend(world.chains.iter().map(|c| view(c.base_in_world)));
+        if let Some(&first) = self.strip.first() {
+            self.strip.push(first);
+        }
+        rec.log(
+            "world/hand/palm",
+            &rerun::LineStrips2D::new([self.strip.iter().copied()])
+                .with_colors([color([150, 150, 150])]),
+        )?;
+
+        // Fingers: link origins from the simulated bodies, then the fingertip centre.
+        self.points.clear();
+        self.vectors.clear();
+        for (i, fb) in world.fingers.iter().enumerate() {
+            let tip = world.tip_in_world(i);
+            self.strip.clear();
+            self.strip.extend(fb.links.iter().map(|&h| {
+                let t = world.physics.bodies[h].position().translation;
+                [t.x, -t.y]
+            }));
+            self.strip.push(view(tip));
+            let c = color(FINGER_COLORS[i]);
+            rec.log(
+                format!("world/hand/{}/links", FINGER_PATHS[i]),
+                &rerun::LineStrips2D::new([self.strip.iter().copied()])
+                    .with_radii([0.0008f32])
+                    .with_colors([c]),
+            )?;
+            let r = self.fingertip_radius_m;
+            rec.log(
+                format!("world/hand/{}/tip", FINGER_PATHS[i]),
+                &rerun::Ellipses2D::from_centers_and_half_sizes([view(tip)], [[r, r]])
+                    .with_colors([c]),
+            )?;
+            let contact = world.tip_contact(i);
+            if let (true, Some(p)) = (contact.touching, contact.point_in_world) {
+                self.points.push(view(p));
+                self.vectors
+                    .push(view_vec(contact.force_on_object_n * FORCE_ARROW_M_PER_N));
+            }
+            rec.log(
+                format!("trial/contact_force_n/{}", FINGER_PATHS[i]),
+                &rerun::Scalars::single(contact.normal_force_n),
+            )?;
+        }
+        rec.log(
+            "world/contacts/points",
+            &rerun::Points2D::new(self.points.iter().copied())
+                .with_radii([0.0006f32])
+                .with_colors([color([255, 255, 255])]),
+        )?;
+        rec.log(
+            "world/contacts/forces",
+            &rerun::Arrows2D::from_vectors(self.vectors.iter().copied())
+                .with_origins(self.points.iter().copied())
+                .with_colors([color([255, 60, 200])]),
+        )?;
+
+        rec.log("trial/phase", &rerun::Scalars::single(phase_index(phase)))?;
+        if let Some((com0, a0)) = self.lift_reference {
+            let (com, a) = object_in_palm(world);
+            rec.log(
+                "trial/drift_mm",
+                &rerun::Scalars::single((com - com0).norm() * 1e3),
+            )?;
+            rec.log(
+                "trial/drift_deg",
+                &rerun::Scalars::single(crate::hand::wrap_angle(a - a0).abs().to_degrees()),
+            )?;
+        }
+        Ok(())
+    }
+
+    fn log_camera_plan(
+        &mut self,
+        model: &Model,
+        plan: &CameraPlan,
+    ) -> rerun::RecordingStreamResult<()> {
+        self.set_time(0.0, 0);
+        let rec = &self.rec;
+        let (w, h) = plan.frame.dimensions();
+        rec.log(
+            "camera/frame",
+            &rerun::Image::from_l8(plan.frame.as_raw().clone(), [w, h]),
+        )?;
+
+        let v = &plan.features;
+        let mapping = model.camera.nominal_mapping();
+        let mut contour: Vec<[f32; 2]> = v
+            .contour_px
+            .iter()
+            .map(|c| view(mapping.px_to_world(c.px)))
+            .collect();
+        if let Some(&first) = contour.first() {
+            contour.push(first);
+        }
+        rec.log(
+            "vision/contour",
+            &rerun::LineStrips2D::new([contour]).with_colors([color([120, 220, 255])]),
+        )?;
+        rec.log(
+            "vision/vertices",
+            &rerun::Points2D::new(v.vlist.iter().map(|p| view(p.world_m)))
+                .with_radii([0.0008f32])
+                .with_labels((0..v.vlist.len()).map(|i| format!("v{i}")))
+                .with_colors([color([255, 220, 0])]),
+        )?;
+        let seg_points = |s: &crate::vision::Segment| {
+            [view(v.vlist[s.start].world_m), view(v.vlist[s.end].world_m)]
+        };
+        rec.log(
+            "vision/segments",
+            &rerun::LineStrips2D::new(v.slist.iter().map(seg_points))
+                .with_labels((0..v.slist.len()).map(|i| format!("s{i}")))
+                .with_colors([color([255, 150, 0])]),
+        )?;
+        // Inward normals at the segment midpoints, 5 mm long.
+        let mids = v.slist.iter().map(|s| {
+            let (a, b) = (v.vlist[s.start].world_m, v.vlist[s.end].world_m);
+            view(nalgebra::center(&a, &b))
+        });
+        rec.log(
+            "vision/normals",
+            &rerun::Arrows2D::from_vectors(
+                v.llist
+                    .iter()
+                    .map(|l| view_vec(l.inward_normal_world * 0.005)),
+            )
+            .with_origins(mids)
+            .with_colors([color([255, 150, 0])]),
+        )?;
+        rec.log(
+            "vision/com",
+            &rerun::Points2D::new([view(v.com.world_m)]).with_radii([0.001f32]),
+        )?;
+
+        let map = &plan.map;
+        rec.log(
+            "planner/regions",
+            &rerun::LineStrips2D::new(map.regions.iter().map(|g| [view(g.start), view(g.end)]))
+                .with_radii([0.0006f32])
+                .with_labels(map.regions.iter().map(|g| format!("g{}", g.index)))
+                .with_colors([color([80, 255, 120])]),
+        )?;
+        rec.log(
+            "planner/com",
+            &rerun::Points2D::new([view(map.com)]).with_radii([0.001f32]),
+        )?;
+        let half = map.friction_half_angle_rad;
+        // Cone sides as long as a third of the object, so that the wedges meet inside it.
+        let side_m = map.object_size_m / 3.0;
+        for (k, g) in map.best_grasps().take(GRASPS_SHOWN).enumerate() {
+            let contacts = map.grasp_contacts(g);
+            let col = if k == 0 {
+                color([255, 60, 60])
+            } else {
+                color([170, 120, 255])
+            };
+            let base = format!("planner/grasps/g{k}");
+            rec.log(
+                format!("{base}/contacts"),
+                &rerun::Points2D::new(contacts.iter().map(|c| view(c.point)))
+                    .with_radii([0.0008f32])
+                    .with_labels(FINGER_PATHS)
+                    .with_colors([col]),
+            )?;
+            let wedges = contacts.iter().map(|c| {
+                let n = c.inward_normal;
+                let rot = |a: f64| {
+                    let (s, co) = a.sin_cos();
+                    Vector2::new(co * n.x - s * n.y, s * n.x + co * n.y)
+                };
+                [
+                    view(c.point + rot(half) * side_m),
+                    view(c.point),
+                    view(c.point + rot(-half) * side_m),
+                ]
+            });
+            rec.log(
+                format!("{base}/cones"),
+                &rerun::LineStrips2D::new(wedges).with_colors([col]),
+            )?;
+            if let Some(f) = g.quality.focus {
+                let r = f.radius_m as f32;
+                rec.log(
+                    format!("{base}/focus"),
+                    &rerun::Points2D::new([view(f.point)])
+                        .with_radii([0.0008f32])
+                        .with_labels([format!("F (eps {:.3})", g.quality.epsilon)])
+                        .with_colors([col]),
+                )?;
+                rec.log(
+                    format!("{base}/ball"),
+                    &rerun::Ellipses2D::from_centers_and_half_sizes([view(f.point)], [[r, r]])
+                        .with_colors([col]),
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    fn log_result(&mut self, result: &TrialResult) -> rerun::RecordingStreamResult<()> {
+        let hold = &result.hold;
+        self.set_time(hold.sim_time_s, hold.steps);
+        let rec = &self.rec;
+        rec.log(
+            "trial/summary",
+            &rerun::TextDocument::new(crate::report::trial_summary(result)),
+        )?;
+        if self.lift_reference.is_some() {
+            rec.log(
+                "trial/drift_mm",
+                &rerun::Scalars::single(hold.final_drift_mm),
+            )?;
+            rec.log(
+                "trial/drift_deg",
+                &rerun::Scalars::single(hold.final_drift_deg),
+            )?;
+        }
+        for (i, f) in hold
+            .final_contact_force_n
+            .iter()
+            .enumerate()
+            .take(FINGER_COUNT)
+        {
+            rec.log(
+                format!("trial/contact_force_n/{}", FINGER_PATHS[i]),
+                &rerun::Scalars::single(*f),
+            )?;
+        }
+        Ok(())
+    }
+}
+
+impl TrialObserver for RerunRecorder {
+    fn on_step(&mut self, world: &World, phase: Phase) {
+        self.stats.steps_seen += 1;
+        let changed = self.last_phase != Some(phase);
+        if changed && phase == Phase::Settle && self.lift_reference.is_none() {
+            // The lift: drift is measured from here on, as in the hold test.
+            self.lift_reference = Some(object_in_palm(world));
+        }
+        self.last_phase = Some(phase);
+        if !changed && world.steps % self.every != 0 {
+            return;
+        }
+        self.stats.steps_logged += 1;
+        self.set_time(world.time_s, world.steps);
+        let r = self.log_world(world, phase);
+        self.keep(r);
+    }
+}
+
+impl Recorder for RerunRecorder {
+    fn on_camera_plan(&mut self, model: &Model, plan: &CameraPlan) {
+        let r = self.log_camera_plan(model, plan);
+        self.keep(r);
+    }
+
+    fn on_result(&mut self, result: &TrialResult) {
+        let r = self.log_result(result);
+        self.keep(r);
+    }
+}
+
+/// Runs a trial and shows every stage to `recorder`: the camera plan (when the scene's
+/// camera pipeline yields one; a scene with a given grasp that the camera cannot see is
+/// still run), then each step, then the result.
+pub fn run_recorded_trial(
+    model: &Model,
+    seed: u64,
+    recorder: &mut dyn Recorder,
+) -> Result<TrialResult, TrialError> {
+    // The same deterministic render → vision → plan that `run_trial` executes on a scene
+    // without a grasp (same seed, same map), computed once more here for the recording.
+    match crate::trial::plan_from_camera(model, seed) {
+        Ok(plan) => recorder.on_camera_plan(model, &plan),
+        Err(e) if model.grasp.is_none() => {
+            return Err(TrialError::Pipeline {
+                scene: model.scene_path.display().to_string(),
+                source: e,
+            });
+        }
+        Err(_) => {}
+    }
+    let result = crate::trial::run_trial(model, seed, recorder)?;
+    recorder.on_result(&result);
+    Ok(result)
+}
+
+/// Records one trial of `model` into the `.rrd` file at `path`.
+pub fn record_trial_to_file(
+    model: &Model,
+    seed: u64,
+    path: &Path,
+    options: RecordOptions,
+) -> Result<(TrialResult, RecordStats), RecordError> {
+    let mut rec = RerunRecorder::to_file(path, model, options)?;
+    let result = run_recorded_trial(model, seed, &mut rec)?;
+    let stats = rec.finish()?;
+    Ok((result, stats))
+}
