@@ -109,6 +109,38 @@ pub struct RecordStats {
     pub steps_logged: u64,
 }
 
+/// The per-step world state, buffered as columns and sent as one chunk per entity
+/// (`send_columns`): a per-step `log` call costs microseconds of serialisation and
+/// batching each, which made row-by-row logging cost several times the trial itself
+/// (measured: 8x the trial's wall time at every step, 2.3x at every 5th step).
+#[derive(Default)]
+struct StepColumns {
+    time_s: Vec<f64>,
+    step: Vec<i64>,
+    phase: Vec<f64>,
+    /// Closed object outline, `object_len` points per row.
+    object: Vec<[f32; 2]>,
+    object_len: usize,
+    com: Vec<[f32; 2]>,
+    /// Closed palm outline, `palm_len` points per row.
+    palm: Vec<[f32; 2]>,
+    palm_len: usize,
+    /// Base → fingertip centre, `links_len[i]` points per row.
+    links: [Vec<[f32; 2]>; FINGER_COUNT],
+    links_len: [usize; FINGER_COUNT],
+    tips: [Vec<[f32; 2]>; FINGER_COUNT],
+    force_n: [Vec<f64>; FINGER_COUNT],
+    /// Contact points and force arrows of all fingers, `contact_counts` per row.
+    contact_points: Vec<[f32; 2]>,
+    contact_vectors: Vec<[f32; 2]>,
+    contact_counts: Vec<usize>,
+    /// Drift rows exist from the lift on only.
+    drift_time_s: Vec<f64>,
+    drift_step: Vec<i64>,
+    drift_mm: Vec<f64>,
+    drift_deg: Vec<f64>,
+}
+
 /// Logs a trial into a rerun recording stream.
 pub struct RerunRecorder {
     rec: RecordingStream,
@@ -121,10 +153,7 @@ pub struct RerunRecorder {
     object_body: Vec<Point2<f64>>,
     stats: RecordStats,
     first_error: Option<rerun::RecordingStreamError>,
-    // Reused per-step buffers (rerun serialises from them; they only grow once).
-    strip: Vec<[f32; 2]>,
-    points: Vec<[f32; 2]>,
-    vectors: Vec<[f32; 2]>,
+    columns: StepColumns,
 }
 
 /// World point (metres, y up) to the viewer's 2D space (metres, y down).
@@ -163,6 +192,11 @@ fn object_in_palm(world: &World) -> (Point2<f64>, f64) {
     )
 }
 
+/// Splits a flat point buffer into rows of `len` points (one strip per row).
+fn strips(flat: &[[f32; 2]], len: usize) -> impl Iterator<Item = &[[f32; 2]]> {
+    flat.chunks_exact(len.max(1))
+}
+
 impl RerunRecorder {
     /// A recorder logging into `rec`.
     pub fn new(
@@ -173,7 +207,7 @@ impl RerunRecorder {
         if options.every_k_steps == 0 {
             return Err(RecordError::ZeroStride);
         }
-        Ok(Self {
+        let r = Self {
             rec,
             every: options.every_k_steps,
             fingertip_radius_m: model.hand.model.fingertip_radius_m as f32,
@@ -182,10 +216,10 @@ impl RerunRecorder {
             object_body: model.object.asset.polygon.vertices().to_vec(),
             stats: RecordStats::default(),
             first_error: None,
-            strip: Vec::with_capacity(16),
-            points: Vec::with_capacity(8),
-            vectors: Vec::with_capacity(8),
-        })
+            columns: StepColumns::default(),
+        };
+        r.log_styles()?;
+        Ok(r)
     }
 
     /// A recorder writing the `.rrd` file at `path` (application id `grasplab`).
@@ -208,8 +242,11 @@ impl RerunRecorder {
         &self.rec
     }
 
-    /// Flushes everything to the sink and reports the first error any hook met.
+    /// Sends the buffered steps, flushes everything to the sink, and reports the first
+    /// error any hook met.
     pub fn finish(mut self) -> Result<RecordStats, RecordError> {
+        let r = self.send_step_columns();
+        self.keep(r);
         if let Some(e) = self.first_error.take() {
             return Err(e.into());
         }
@@ -230,102 +267,211 @@ impl RerunRecorder {
         self.rec.set_time_sequence("step", step as i64);
     }
 
-    fn log_world(&mut self, world: &World, phase: Phase) -> rerun::RecordingStreamResult<()> {
+    /// Colours, radii and fingertip sizes: static, so the per-step columns carry
+    /// positions only.
+    fn log_styles(&self) -> rerun::RecordingStreamResult<()> {
         let rec = &self.rec;
-        // Object polygon at its current pose, closed.
+        rec.log_static(
+            "world/object",
+            &rerun::LineStrips2D::update_fields().with_colors([color([200, 170, 60])]),
+        )?;
+        rec.log_static(
+            "world/object/com",
+            &rerun::Points2D::update_fields().with_radii([0.001f32]),
+        )?;
+        rec.log_static(
+            "world/hand/palm",
+            &rerun::LineStrips2D::update_fields().with_colors([color([150, 150, 150])]),
+        )?;
+        let r = self.fingertip_radius_m;
+        for (name, c) in FINGER_PATHS.iter().zip(FINGER_COLORS) {
+            rec.log_static(
+                format!("world/hand/{name}/links"),
+                &rerun::LineStrips2D::update_fields()
+                    .with_radii([0.0008f32])
+                    .with_colors([color(c)]),
+            )?;
+            rec.log_static(
+                format!("world/hand/{name}/tip"),
+                &rerun::Ellipses2D::update_fields()
+                    .with_half_sizes([[r, r]])
+                    .with_colors([color(c)]),
+            )?;
+        }
+        rec.log_static(
+            "world/contacts/points",
+            &rerun::Points2D::update_fields()
+                .with_radii([0.0006f32])
+                .with_colors([color([255, 255, 255])]),
+        )?;
+        rec.log_static(
+            "world/contacts/forces",
+            &rerun::Arrows2D::update_fields().with_colors([color([255, 60, 200])]),
+        )
+    }
+
+    /// Appends the world's state to the step columns (no rerun call, no allocation once
+    /// the buffers have grown).
+    fn buffer_world(&mut self, world: &World, phase: Phase) {
+        let c = &mut self.columns;
+        c.time_s.push(world.time_s);
+        c.step.push(world.steps as i64);
+        c.phase.push(phase_index(phase));
+
         let pose = world.object_pose();
-        self.strip.clear();
-        self.strip.extend(
+        let before = c.object.len();
+        c.object.extend(
             self.object_body
                 .iter()
                 .map(|&p| view(pose.transform_point(p))),
         );
-        if let Some(&first) = self.strip.first() {
-            self.strip.push(first);
-        }
-        rec.log(
-            "world/object",
-            &rerun::LineStrips2D::new([self.strip.iter().copied()])
-                .with_colors([color([200, 170, 60])]),
-        )?;
-        rec.log(
-            "world/object/com",
-            &rerun::Points2D::new([view(world.object_com_in_world())]).with_radii([0.001f32]),
-        )?;
+        c.object.push(c.object[before]);
+        c.object_len = c.object.len() - before;
+        c.com.push(view(world.object_com_in_world()));
 
-        // Palm: its origin and the outline through the finger bases.
-        self.strip.clear();
-        self.strip
-            .extend(world.chains.iter().map(|c| view(c.base_in_world)));
-        if let Some(&first) = self.strip.first() {
-            self.strip.push(first);
-        }
-        rec.log(
-            "world/hand/palm",
-            &rerun::LineStrips2D::new([self.strip.iter().copied()])
-                .with_colors([color([150, 150, 150])]),
-        )?;
+        let before = c.palm.len();
+        c.palm
+            .extend(world.chains.iter().map(|ch| view(ch.base_in_world)));
+        c.palm.push(c.palm[before]);
+        c.palm_len = c.palm.len() - before;
 
-        // Fingers: link origins from the simulated bodies, then the fingertip centre.
-        self.points.clear();
-        self.vectors.clear();
+        let mut touching = 0;
         for (i, fb) in world.fingers.iter().enumerate() {
             let tip = world.tip_in_world(i);
-            self.strip.clear();
-            self.strip.extend(fb.links.iter().map(|&h| {
+            let before = c.links[i].len();
+            c.links[i].extend(fb.links.iter().map(|&h| {
                 let t = world.physics.bodies[h].position().translation;
                 [t.x, -t.y]
             }));
-            self.strip.push(view(tip));
-            let c = color(FINGER_COLORS[i]);
-            rec.log(
-                format!("world/hand/{}/links", FINGER_PATHS[i]),
-                &rerun::LineStrips2D::new([self.strip.iter().copied()])
-                    .with_radii([0.0008f32])
-                    .with_colors([c]),
-            )?;
-            let r = self.fingertip_radius_m;
-            rec.log(
-                format!("world/hand/{}/tip", FINGER_PATHS[i]),
-                &rerun::Ellipses2D::from_centers_and_half_sizes([view(tip)], [[r, r]])
-                    .with_colors([c]),
-            )?;
+            c.links[i].push(view(tip));
+            c.links_len[i] = c.links[i].len() - before;
+            c.tips[i].push(view(tip));
             let contact = world.tip_contact(i);
+            c.force_n[i].push(contact.normal_force_n);
             if let (true, Some(p)) = (contact.touching, contact.point_in_world) {
-                self.points.push(view(p));
-                self.vectors
+                c.contact_points.push(view(p));
+                c.contact_vectors
                     .push(view_vec(contact.force_on_object_n * FORCE_ARROW_M_PER_N));
+                touching += 1;
             }
-            rec.log(
-                format!("trial/contact_force_n/{}", FINGER_PATHS[i]),
-                &rerun::Scalars::single(contact.normal_force_n),
-            )?;
         }
-        rec.log(
-            "world/contacts/points",
-            &rerun::Points2D::new(self.points.iter().copied())
-                .with_radii([0.0006f32])
-                .with_colors([color([255, 255, 255])]),
-        )?;
-        rec.log(
-            "world/contacts/forces",
-            &rerun::Arrows2D::from_vectors(self.vectors.iter().copied())
-                .with_origins(self.points.iter().copied())
-                .with_colors([color([255, 60, 200])]),
-        )?;
+        c.contact_counts.push(touching);
 
-        rec.log("trial/phase", &rerun::Scalars::single(phase_index(phase)))?;
         if let Some((com0, a0)) = self.lift_reference {
             let (com, a) = object_in_palm(world);
-            rec.log(
-                "trial/drift_mm",
-                &rerun::Scalars::single((com - com0).norm() * 1e3),
+            c.drift_time_s.push(world.time_s);
+            c.drift_step.push(world.steps as i64);
+            c.drift_mm.push((com - com0).norm() * 1e3);
+            c.drift_deg
+                .push(crate::hand::wrap_angle(a - a0).abs().to_degrees());
+        }
+    }
+
+    /// Sends the buffered step columns, one chunk per entity, and clears them.
+    fn send_step_columns(&mut self) -> rerun::RecordingStreamResult<()> {
+        let c = std::mem::take(&mut self.columns);
+        if c.time_s.is_empty() {
+            return Ok(());
+        }
+        let rec = &self.rec;
+        let rows = c.time_s.len();
+        let times = || {
+            [
+                rerun::TimeColumn::new_duration_secs("sim_time", c.time_s.iter().copied()),
+                rerun::TimeColumn::new_sequence("step", c.step.iter().copied()),
+            ]
+        };
+        let ones = || std::iter::repeat_n(1usize, rows);
+        rec.send_columns(
+            "world/object",
+            times(),
+            rerun::LineStrips2D::update_fields()
+                .with_strips(strips(&c.object, c.object_len))
+                .columns(ones())?,
+        )?;
+        rec.send_columns(
+            "world/object/com",
+            times(),
+            rerun::Points2D::update_fields()
+                .with_positions(c.com.iter().copied())
+                .columns_of_unit_batches()?,
+        )?;
+        rec.send_columns(
+            "world/hand/palm",
+            times(),
+            rerun::LineStrips2D::update_fields()
+                .with_strips(strips(&c.palm, c.palm_len))
+                .columns(ones())?,
+        )?;
+        for (i, name) in FINGER_PATHS.iter().enumerate() {
+            rec.send_columns(
+                format!("world/hand/{name}/links"),
+                times(),
+                rerun::LineStrips2D::update_fields()
+                    .with_strips(strips(&c.links[i], c.links_len[i]))
+                    .columns(ones())?,
             )?;
-            rec.log(
-                "trial/drift_deg",
-                &rerun::Scalars::single(crate::hand::wrap_angle(a - a0).abs().to_degrees()),
+            rec.send_columns(
+                format!("world/hand/{name}/tip"),
+                times(),
+                rerun::Ellipses2D::update_fields()
+                    .with_centers(c.tips[i].iter().copied())
+                    .columns_of_unit_batches()?,
+            )?;
+            rec.send_columns(
+                format!("trial/contact_force_n/{name}"),
+                times(),
+                rerun::Scalars::new(c.force_n[i].iter().copied()).columns_of_unit_batches()?,
             )?;
         }
+        rec.send_columns(
+            "world/contacts/points",
+            times(),
+            rerun::Points2D::update_fields()
+                .with_positions(c.contact_points.iter().copied())
+                .columns(c.contact_counts.iter().copied())?,
+        )?;
+        rec.send_columns(
+            "world/contacts/forces",
+            times(),
+            rerun::Arrows2D::update_fields()
+                .with_vectors(c.contact_vectors.iter().copied())
+                .with_origins(c.contact_points.iter().copied())
+                .columns(c.contact_counts.iter().copied())?,
+        )?;
+        rec.send_columns(
+            "trial/phase",
+            times(),
+            rerun::Scalars::new(c.phase.iter().copied()).columns_of_unit_batches()?,
+        )?;
+        if !c.drift_time_s.is_empty() {
+            let drift_times = || {
+                [
+                    rerun::TimeColumn::new_duration_secs(
+                        "sim_time",
+                        c.drift_time_s.iter().copied(),
+                    ),
+                    rerun::TimeColumn::new_sequence("step", c.drift_step.iter().copied()),
+                ]
+            };
+            rec.send_columns(
+                "trial/drift_mm",
+                drift_times(),
+                rerun::Scalars::new(c.drift_mm.iter().copied()).columns_of_unit_batches()?,
+            )?;
+            rec.send_columns(
+                "trial/drift_deg",
+                drift_times(),
+                rerun::Scalars::new(c.drift_deg.iter().copied()).columns_of_unit_batches()?,
+            )?;
+        }
+        // Keep the grown buffers for the next trial, emptied.
+        self.columns = StepColumns {
+            object_len: 0,
+            palm_len: 0,
+            links_len: [0; FINGER_COUNT],
+            ..clear_columns(c)
+        };
         Ok(())
     }
 
@@ -503,9 +649,7 @@ impl TrialObserver for RerunRecorder {
             return;
         }
         self.stats.steps_logged += 1;
-        self.set_time(world.time_s, world.steps);
-        let r = self.log_world(world, phase);
-        self.keep(r);
+        self.buffer_world(world, phase);
     }
 }
 
@@ -516,6 +660,8 @@ impl Recorder for RerunRecorder {
     }
 
     fn on_result(&mut self, result: &TrialResult) {
+        let r = self.send_step_columns();
+        self.keep(r);
         let r = self.log_result(result);
         self.keep(r);
     }
@@ -557,4 +703,31 @@ pub fn record_trial_to_file(
     let result = run_recorded_trial(model, seed, &mut rec)?;
     let stats = rec.finish()?;
     Ok((result, stats))
+}
+
+/// The same buffers, emptied (their capacity kept).
+fn clear_columns(mut c: StepColumns) -> StepColumns {
+    c.time_s.clear();
+    c.step.clear();
+    c.phase.clear();
+    c.object.clear();
+    c.com.clear();
+    c.palm.clear();
+    for v in &mut c.links {
+        v.clear();
+    }
+    for v in &mut c.tips {
+        v.clear();
+    }
+    for v in &mut c.force_n {
+        v.clear();
+    }
+    c.contact_points.clear();
+    c.contact_vectors.clear();
+    c.contact_counts.clear();
+    c.drift_time_s.clear();
+    c.drift_step.clear();
+    c.drift_mm.clear();
+    c.drift_deg.clear();
+    c
 }
