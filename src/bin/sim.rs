@@ -1,8 +1,10 @@
 //! `sim`: runs grasplab scenes and writes their results.
 //!
 //! ```text
-//! sim scenes/default.toml [--out DIR] [--seed N]
+//! sim scenes/default.toml [--out DIR] [--seed N] [--rrd PATH | --no-rrd] [--spawn]
 //! ```
+//! A trial writes a rerun recording `<out>/recording.rrd` next to `results.json` unless
+//! `--no-rrd`; `--spawn` opens it in the `rerun` viewer when one is on PATH.
 //! Exit status 0 when every run completed, whatever the grasp outcome; 1 with a one-line
 //! reason on bad input.
 
@@ -13,6 +15,7 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use clap::Parser;
 use grasplab::model::Model;
+use grasplab::record::{RecordOptions, RerunRecorder, run_recorded_trial};
 use grasplab::trial::{NoObserver, run_trial};
 
 #[derive(Parser, Debug)]
@@ -41,6 +44,39 @@ struct Args {
     /// beside it (`<stem>_features.png`).
     #[arg(long, value_name = "PATH.png")]
     frame: Option<PathBuf>,
+    /// Write the trial's rerun recording here (default: <out>/recording.rrd). One scene only.
+    #[arg(long, value_name = "PATH.rrd", conflicts_with = "no_rrd")]
+    rrd: Option<PathBuf>,
+    /// Do not write a rerun recording.
+    #[arg(long)]
+    no_rrd: bool,
+    /// Log the world every K-th physics step in the recording (phase changes always).
+    #[arg(long, value_name = "K", default_value_t = RecordOptions::default().every_k_steps,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    rrd_every: u64,
+    /// Open the recording in the rerun viewer (0.36) when a `rerun` binary is on PATH.
+    #[arg(long, conflicts_with = "no_rrd")]
+    spawn: bool,
+}
+
+/// The `rerun` binary on PATH, if any.
+fn rerun_on_path() -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|d| d.join("rerun"))
+        .find(|p| p.is_file())
+}
+
+/// Where this scene's recording goes, or `None` without one.
+fn rrd_path(args: &Args, model: &Model) -> Option<PathBuf> {
+    if args.no_rrd {
+        return None;
+    }
+    Some(
+        args.rrd
+            .clone()
+            .unwrap_or_else(|| out_dir(args, model).join("recording.rrd")),
+    )
 }
 
 /// Writes the camera frame and, beside it, `<stem>_features.png` with the features drawn.
@@ -158,6 +194,11 @@ fn out_dir(args: &Args, model: &Model) -> PathBuf {
 }
 
 fn run(args: &Args) -> anyhow::Result<()> {
+    if args.rrd.is_some() && args.scenes.len() > 1 {
+        anyhow::bail!(
+            "--rrd names one file: give one scene (or use the default <out>/recording.rrd)"
+        );
+    }
     let mut out = std::io::stdout().lock();
     for scene in &args.scenes {
         let model = Model::load(scene)?;
@@ -172,7 +213,26 @@ fn run(args: &Args) -> anyhow::Result<()> {
             write_frame(path, &cam, &mut out)?;
         }
         let start = std::time::Instant::now();
-        let result = run_trial(&model, seed, &mut NoObserver)?;
+        let rrd = rrd_path(args, &model);
+        let (result, recorded) = match &rrd {
+            None => (run_trial(&model, seed, &mut NoObserver)?, None),
+            Some(path) => {
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(dir)
+                        .with_context(|| format!("creating {}", dir.display()))?;
+                }
+                let options = RecordOptions {
+                    every_k_steps: args.rrd_every,
+                };
+                let mut rec = RerunRecorder::to_file(path, &model, options)
+                    .with_context(|| format!("recording to {}", path.display()))?;
+                let result = run_recorded_trial(&model, seed, &mut rec)?;
+                let stats = rec
+                    .finish()
+                    .with_context(|| format!("writing {}", path.display()))?;
+                (result, Some((path, stats)))
+            }
+        };
         let wall = start.elapsed().as_secs_f64();
         write!(out, "{}", grasplab::report::trial_summary(&result))?;
         let dir = out_dir(args, &model);
@@ -185,6 +245,34 @@ fn run(args: &Args) -> anyhow::Result<()> {
             result.hold.sim_time_s / wall.max(1e-9),
             path.display()
         )?;
+        if let Some((rrd, stats)) = recorded {
+            writeln!(
+                out,
+                "  recording: {} ({} of {} steps logged; open with `rerun {}`)",
+                rrd.display(),
+                stats.steps_logged,
+                stats.steps_seen,
+                rrd.display()
+            )?;
+            if args.spawn {
+                match rerun_on_path() {
+                    Some(bin) => {
+                        std::process::Command::new(&bin)
+                            .arg(rrd)
+                            .spawn()
+                            .with_context(|| format!("starting {}", bin.display()))?;
+                        writeln!(out, "  viewer: {} {}", bin.display(), rrd.display())?;
+                    }
+                    None => writeln!(
+                        out,
+                        "  --spawn: no `rerun` viewer on PATH; install one of the same \
+                         version (0.36), e.g. `pip install rerun-sdk==0.36.*` or \
+                         `cargo install rerun-cli@0.36 --locked`, then run `rerun {}`",
+                        rrd.display()
+                    )?,
+                }
+            }
+        }
     }
     Ok(())
 }
