@@ -124,6 +124,8 @@ fn default_scene_recording_has_every_stage_and_spans_the_trial() {
         "planner/grasps/g0/cones",
         "planner/grasps/g0/focus",
         "planner/grasps/g0/ball",
+        "planner/executed/contacts",
+        "planner/executed/cones",
         "trial/summary",
     ] {
         assert!(

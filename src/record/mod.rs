@@ -21,7 +21,8 @@
 //! | `camera/frame` | the camera frame (8-bit grey, pixel space) | once, t = 0 |
 //! | `vision/contour`, `vision/vertices`, `vision/segments`, `vision/normals`, `vision/com` | visual features V, world metres | once, t = 0 |
 //! | `planner/regions` | grasp regions | once, t = 0 |
-//! | `planner/grasps/g{k}/{contacts,cones,focus,ball}` | the best grasps (k = 0 is the one a planned trial executes): contacts, friction cones as wedges, focus point F and the ball of radius R | once, t = 0 |
+//! | `planner/grasps/g{k}/{contacts,cones,focus,ball}` | the best [`GRASPS_SHOWN`] grasps of G_b (k = 0 is the one a trial without a scene grasp executes): contacts, friction cones as wedges, focus point F and the ball of radius R | once, t = 0 |
+//! | `planner/executed/{contacts,cones}` | the scene's own grasp, when it gives one (that is what the trial executes) | once, t = 0 |
 //!
 //! Timelines: `sim_time` (a duration, the world's simulated seconds) and `step` (physics
 //! steps). The once-per-trial stages are logged at t = 0 and step 0, so the viewer shows
@@ -190,6 +191,21 @@ fn object_in_palm(world: &World) -> (Point2<f64>, f64) {
         palm.inverse_transform_point(world.object_com_in_world()),
         world.object_pose().angle_rad - palm.angle_rad,
     )
+}
+
+/// A friction cone as a wedge: side, apex at the contact, side; the sides at ± the
+/// friction half-angle about the inward normal, `side_m` long.
+fn cone_wedge(c: &crate::planner::Contact, half_angle_rad: f64, side_m: f64) -> [[f32; 2]; 3] {
+    let n = c.inward_normal;
+    let rot = |a: f64| {
+        let (s, co) = a.sin_cos();
+        Vector2::new(co * n.x - s * n.y, s * n.x + co * n.y)
+    };
+    [
+        view(c.point + rot(half_angle_rad) * side_m),
+        view(c.point),
+        view(c.point + rot(-half_angle_rad) * side_m),
+    ]
 }
 
 /// Splits a flat point buffer into rows of `len` points (one strip per row).
@@ -568,18 +584,7 @@ impl RerunRecorder {
                     .with_labels(FINGER_PATHS)
                     .with_colors([col]),
             )?;
-            let wedges = contacts.iter().map(|c| {
-                let n = c.inward_normal;
-                let rot = |a: f64| {
-                    let (s, co) = a.sin_cos();
-                    Vector2::new(co * n.x - s * n.y, s * n.x + co * n.y)
-                };
-                [
-                    view(c.point + rot(half) * side_m),
-                    view(c.point),
-                    view(c.point + rot(-half) * side_m),
-                ]
-            });
+            let wedges = contacts.iter().map(|c| cone_wedge(c, half, side_m));
             rec.log(
                 format!("{base}/cones"),
                 &rerun::LineStrips2D::new(wedges).with_colors([col]),
@@ -599,6 +604,33 @@ impl RerunRecorder {
                         .with_colors([col]),
                 )?;
             }
+        }
+        // The grasp the trial executes when the scene gives one (otherwise it is g0).
+        if let Some(grasp) = &model.grasp {
+            let pose = model.object.pose;
+            let contacts: Vec<crate::planner::Contact> = grasp
+                .contacts
+                .iter()
+                .map(|c| {
+                    crate::planner::Contact::new(
+                        pose.transform_point(c.point),
+                        pose.transform_vector(c.normal),
+                    )
+                })
+                .collect();
+            let col = color([255, 255, 255]);
+            rec.log(
+                "planner/executed/contacts",
+                &rerun::Points2D::new(contacts.iter().map(|c| view(c.point)))
+                    .with_radii([0.0008f32])
+                    .with_labels(FINGER_PATHS)
+                    .with_colors([col]),
+            )?;
+            rec.log(
+                "planner/executed/cones",
+                &rerun::LineStrips2D::new(contacts.iter().map(|c| cone_wedge(c, half, side_m)))
+                    .with_colors([col]),
+            )?;
         }
         Ok(())
     }
@@ -645,7 +677,7 @@ impl TrialObserver for RerunRecorder {
             self.lift_reference = Some(object_in_palm(world));
         }
         self.last_phase = Some(phase);
-        if !changed && world.steps % self.every != 0 {
+        if !changed && !world.steps.is_multiple_of(self.every) {
             return;
         }
         self.stats.steps_logged += 1;
