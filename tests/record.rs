@@ -153,49 +153,65 @@ fn default_scene_recording_has_every_stage_and_spans_the_trial() {
     );
 }
 
-/// Wall time of the default trial without and with recording (to a file), every step and
-/// every 5th step. Printed, not asserted: wall time on a shared 2-core machine is noise-prone;
-/// the issue's target is a share under 20 %.
+/// Process CPU time (user + system, all threads: rerun encodes on its own threads), s;
+/// `None` where `/proc/self/stat` does not exist.
+fn cpu_time_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let fields: Vec<&str> = stat.rsplit(')').next()?.split_whitespace().collect();
+    let ticks = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0) // USER_HZ is 100 on Linux
+}
+
+/// Wall and CPU time of the default trial without and with recording (to a file), every
+/// step and every 5th step, as means over interleaved rounds so that machine load hits
+/// every variant alike. Printed, not asserted: time on a shared 2-core machine is
+/// noise-prone; the issue's target is a share under 20 % (`cargo bench --bench record`
+/// prints interleaved medians too). CPU time counts rerun's encoder threads, so it is the
+/// load-independent figure.
 #[test]
 fn recording_cost_share_of_the_trial() {
     let model = default_scene();
-    let reps = 3;
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
+    let strides = [1u64, 5];
+    let paths = strides.map(|k| temp_rrd(&format!("cost{k}")));
+    let rounds = 6;
+    // [plain, every 1, every 5] × (wall, cpu)
+    let mut wall = [0.0f64; 3];
+    let mut cpu = [0.0f64; 3];
+    let mut timed = |slot: usize, f: &mut dyn FnMut()| {
+        let (t, c) = (Instant::now(), cpu_time_s());
+        f();
+        wall[slot] += t.elapsed().as_secs_f64();
+        if let (Some(c0), Some(c1)) = (c, cpu_time_s()) {
+            cpu[slot] += c1 - c0;
+        }
     };
-    let plain = median(
-        (0..reps)
-            .map(|_| {
-                let t = Instant::now();
-                run_trial(&model, model.seed, &mut NoObserver).expect("trial");
-                t.elapsed().as_secs_f64()
-            })
-            .collect(),
-    );
-    for k in [1u64, 5] {
-        let path = temp_rrd(&format!("cost{k}"));
-        let recorded = median(
-            (0..reps)
-                .map(|_| {
-                    let t = Instant::now();
-                    let mut rec =
-                        RerunRecorder::to_file(&path, &model, RecordOptions { every_k_steps: k })
-                            .expect("recorder");
-                    run_recorded_trial(&model, model.seed, &mut rec).expect("trial");
-                    rec.finish().expect("flush");
-                    t.elapsed().as_secs_f64()
-                })
-                .collect(),
-        );
-        let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
-        std::fs::remove_file(&path).ok();
+    for _ in 0..rounds {
+        timed(0, &mut || {
+            run_trial(&model, model.seed, &mut NoObserver).expect("trial");
+        });
+        for (i, &k) in strides.iter().enumerate() {
+            timed(i + 1, &mut || {
+                let mut rec =
+                    RerunRecorder::to_file(&paths[i], &model, RecordOptions { every_k_steps: k })
+                        .expect("recorder");
+                run_recorded_trial(&model, model.seed, &mut rec).expect("trial");
+                rec.finish().expect("flush");
+            });
+        }
+    }
+    let n = f64::from(rounds);
+    for (i, k) in strides.iter().enumerate() {
+        let bytes = std::fs::metadata(&paths[i]).map_or(0, |m| m.len());
+        std::fs::remove_file(&paths[i]).ok();
         println!(
-            "recording cost, every {k} step(s): trial {:.1} ms, recorded {:.1} ms, \
-             overhead {:.1} % of the trial (target < 20 %), file {:.0} kB",
-            plain * 1e3,
-            recorded * 1e3,
-            (recorded / plain - 1.0) * 100.0,
+            "recording cost, every {k} step(s): wall {:.1} -> {:.1} ms (+{:.1} %), \
+             cpu {:.1} -> {:.1} ms (+{:.1} %) of the trial (target < 20 %), file {:.0} kB",
+            wall[0] / n * 1e3,
+            wall[i + 1] / n * 1e3,
+            (wall[i + 1] / wall[0] - 1.0) * 100.0,
+            cpu[0] / n * 1e3,
+            cpu[i + 1] / n * 1e3,
+            (cpu[i + 1] / cpu[0].max(1e-9) - 1.0) * 100.0,
             bytes as f64 / 1e3
         );
     }
@@ -208,4 +224,51 @@ fn zero_stride_is_an_error() {
         .memory()
         .expect("memory stream");
     assert!(RerunRecorder::new(rec, &model, RecordOptions { every_k_steps: 0 }).is_err());
+}
+
+/// A scene without a grasp executes the planner's best grasp: the recording (here into
+/// memory) has the planner's grasps and no separate executed grasp, and the recorder's
+/// step columns reach the stream only through `on_result`/`finish`.
+#[test]
+fn planned_scene_records_into_memory() {
+    let model = Model::load(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenes/pentagon.toml"
+    )))
+    .expect("pentagon scene loads");
+    assert!(model.grasp.is_none(), "the pentagon scene is planned");
+    let (stream, storage) = rerun::RecordingStreamBuilder::new("grasplab")
+        .memory()
+        .expect("memory stream");
+    let mut rec =
+        RerunRecorder::new(stream, &model, RecordOptions { every_k_steps: 10 }).expect("recorder");
+    let result = run_recorded_trial(&model, model.seed, &mut rec).expect("trial");
+    let stats = rec.finish().expect("flush");
+    assert!(matches!(
+        result.grasp,
+        grasplab::trial::GraspOrigin::Planner { .. }
+    ));
+    let mut rows: HashMap<String, usize> = HashMap::new();
+    for msg in storage.take() {
+        if let LogMsg::ArrowMsg(_, arrow) = msg {
+            let chunk = Chunk::from_arrow_msg(&arrow).expect("chunk decodes");
+            *rows
+                .entry(
+                    chunk
+                        .entity_path()
+                        .to_string()
+                        .trim_start_matches('/')
+                        .to_owned(),
+                )
+                .or_insert(0) += chunk.num_rows();
+        }
+    }
+    assert!(rows.contains_key("planner/grasps/g0/cones"), "{rows:?}");
+    assert!(!rows.contains_key("planner/executed/contacts"));
+    // One row per logged step plus the result's final row.
+    assert_eq!(
+        rows.get("trial/contact_force_n/f1").copied(),
+        Some(stats.steps_logged as usize + 1)
+    );
+    assert!(stats.steps_logged >= result.hold.steps / 10);
 }
