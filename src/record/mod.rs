@@ -10,7 +10,7 @@
 //! | path | what | when |
 //! |---|---|---|
 //! | `world/object` | object polygon at its pose (closed line strip); `world/object/com` | every k-th step |
-//! | `world/hand/palm` | palm origin and the outline through the finger bases | every k-th step |
+//! | `world/hand/palm` | the palm's outline through the finger bases (the palm is kinematic and collider-free) | every k-th step |
 //! | `world/hand/f{1,2,3}/links` | joint chain from the simulated link bodies, base → fingertip centre | every k-th step |
 //! | `world/hand/f{1,2,3}/tip` | fingertip disk (circle of radius f_r) | every k-th step |
 //! | `world/contacts/points`, `world/contacts/forces` | contact points, force on the object (arrows, [`FORCE_ARROW_M_PER_N`]) | every k-th step |
@@ -38,9 +38,10 @@
 //! world +y to rows going down, so the frame appears mirrored top-to-bottom relative to
 //! the world view.
 //!
-//! Not recorded because the stages do not exist yet in the trial: tactile frames
-//! (`tactile/…`), MAD cost surfaces and motion vectors (`matcher/…`), DCT blocks
-//! (`coding/…`), positioning error before/after correction (no closed loop yet).
+//! Not recorded, because a trial does not produce them yet: tactile frames (`tactile/…`,
+//! no tactile stage), MAD cost surfaces and motion vectors (`matcher/…`) and DCT blocks
+//! (`coding/…`) — those modules exist but the trial does not run them (no closed loop) —
+//! and positioning error before/after correction. New stages add a hook to [`Recorder`].
 
 use std::path::Path;
 
@@ -95,7 +96,9 @@ pub struct RecordOptions {
 
 impl Default for RecordOptions {
     /// Every 5th step: 100 frames per simulated second at the default 2 ms step, smooth
-    /// in the viewer; see `tests/record.rs` for the measured cost of both choices.
+    /// in the viewer. Measured on the default trial (3700 steps, ~90 ms; `tests/record.rs`,
+    /// `benches/record.rs`): every 5th step adds about 7–18 % of the trial's time and a
+    /// 0.6 MB file, every step about 18–28 % and 2.3 MB.
     fn default() -> Self {
         Self { every_k_steps: 5 }
     }
