@@ -113,6 +113,8 @@ fn default_scene_recording_has_every_stage_and_spans_the_trial() {
     // Once-per-trial stages: present (one row each).
     for path in [
         "camera/frame",
+        "camera/frame/contour",
+        "camera/frame/vertices",
         "vision/contour",
         "vision/vertices",
         "vision/segments",
@@ -271,4 +273,40 @@ fn planned_scene_records_into_memory() {
         Some(stats.steps_logged as usize + 1)
     );
     assert!(stats.steps_logged >= result.hold.steps / 10);
+}
+
+/// `sim SCENE` writes `<out>/recording.rrd` next to `results.json` by default, `--rrd`
+/// moves it, `--no-rrd` skips it, and `--spawn` without a viewer says so and still succeeds.
+#[test]
+fn sim_writes_the_recording_by_default() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/default.toml");
+    let base = std::env::temp_dir().join(format!("grasplab-sim-rrd-{}", std::process::id()));
+    let run = |extra: &[&str], out: &Path| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_sim"))
+            .arg(scene)
+            .arg("--out")
+            .arg(out)
+            .args(extra)
+            // No viewer on this PATH, whatever the machine has installed.
+            .env("PATH", "")
+            .output()
+            .expect("sim runs");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let out = base.join("default");
+    let stdout = run(&["--spawn"], &out);
+    assert!(out.join("results.json").is_file());
+    assert!(out.join("recording.rrd").is_file(), "{stdout}");
+    assert!(stdout.contains("no `rerun` viewer on PATH"), "{stdout}");
+    let elsewhere = base.join("chosen.rrd");
+    let out2 = base.join("chosen");
+    run(&["--rrd", elsewhere.to_str().expect("utf-8 path")], &out2);
+    assert!(elsewhere.is_file());
+    assert!(!out2.join("recording.rrd").exists());
+    let out3 = base.join("none");
+    run(&["--no-rrd"], &out3);
+    assert!(out3.join("results.json").is_file());
+    assert!(!out3.join("recording.rrd").exists());
+    std::fs::remove_dir_all(&base).ok();
 }

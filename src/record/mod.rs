@@ -18,7 +18,7 @@
 //! | `trial/drift_mm`, `trial/drift_deg` | object pose relative to the palm since the lift | every k-th step from the lift |
 //! | `trial/phase` | 0 approach, 1 squeeze, 2 settle, 3 disturb | every k-th step |
 //! | `trial/summary` | the outcome as text, final figures | at the end of the trial |
-//! | `camera/frame` | the camera frame (8-bit grey, pixel space) | once, t = 0 |
+//! | `camera/frame` | the camera frame (8-bit grey, pixel space); `camera/frame/{contour,vertices}` the features over it, pixels | once, t = 0 |
 //! | `vision/contour`, `vision/vertices`, `vision/segments`, `vision/normals`, `vision/com` | visual features V, world metres | once, t = 0 |
 //! | `planner/regions` | grasp regions | once, t = 0 |
 //! | `planner/grasps/g{k}/{contacts,cones,focus,ball}` | the best [`GRASPS_SHOWN`] grasps of G_b (k = 0 is the one a trial without a scene grasp executes): contacts, friction cones as wedges, focus point F and the ball of radius R | once, t = 0 |
@@ -508,6 +508,22 @@ impl RerunRecorder {
         )?;
 
         let v = &plan.features;
+        // The features again in pixels, as children of the frame so that they overlay it.
+        let px = |p: Point2<f64>| [p.x as f32, p.y as f32];
+        let mut contour_px: Vec<[f32; 2]> = v.contour_px.iter().map(|c| px(c.px)).collect();
+        if let Some(&first) = contour_px.first() {
+            contour_px.push(first);
+        }
+        rec.log(
+            "camera/frame/contour",
+            &rerun::LineStrips2D::new([contour_px]).with_colors([color([120, 220, 255])]),
+        )?;
+        rec.log(
+            "camera/frame/vertices",
+            &rerun::Points2D::new(v.vlist.iter().map(|p| px(p.px)))
+                .with_radii([1.0f32])
+                .with_colors([color([255, 220, 0])]),
+        )?;
         let mapping = model.camera.nominal_mapping();
         let mut contour: Vec<[f32; 2]> = v
             .contour_px
