@@ -13,6 +13,7 @@ pub mod matcher;
 pub mod model;
 pub mod planner;
 pub mod report;
+pub mod tactile;
 pub mod trial;
 pub mod vision;
 pub mod world;

@@ -19,6 +19,27 @@
 //! base_angle_deg = -90               # direction of link 1 at zero joint angle
 //! links_mm = [38, 32, 22]
 //! limits_deg = [[-120, 120], [-150, 150], [-150, 150]]
+//!
+//! [tactile]                          # optional; every key shown at its default
+//! rows = 16
+//! cols = 16
+//! size_mm = [10, 10]                 # pad extent along u (tangent) and v (normal)
+//! frame_rate_hz = 10                 # of simulated time
+//! supersampling = 4                  # coverage scanlines per tactel row
+//! seed = 0                           # gain map, dead tactels, read noise
+//! [tactile.pressure]                 # p = c·k·dⁿ, d = max(0, δ − r²/2R), rescaled to the force
+//! stiffness_pa_per_m_n = 1e9
+//! exponent = 1.5
+//! indentation_mm = 1.0
+//! layer_radius_mm = 50.0
+//! [tactile.sensor]                   # all off = the ideal sensor
+//! gain_sigma = 0.0                   # relative
+//! crosstalk = 0.0                    # fraction leaking to each 4-neighbour
+//! noise_sigma_kpa = 0.0
+//! dead_fraction = 0.0
+//! saturation_kpa = 0.0               # 0: none
+//! quantization_bits = 0              # 0: continuous
+//! full_scale_kpa = 400.0             # quantizer range when no saturation is set
 //! ```
 //! The links live above the table plane and do not collide with anything; only the
 //! fingertip disks (radius f_r, at the end of the last link) reach into the plane and
@@ -31,6 +52,7 @@ use serde::Deserialize;
 
 use super::check::Check;
 use super::{ModelError, error};
+use crate::tactile::{MAX_TACTELS_PER_SIDE, PressureLaw, SensorNoise, TactileModel};
 
 /// How the finger chains are simulated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -58,6 +80,149 @@ struct HandAssetFile {
     motor: MotorFile,
     #[serde(default)]
     fingers: Vec<FingerFile>,
+    #[serde(default)]
+    tactile: TactileFile,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct TactileFile {
+    rows: usize,
+    cols: usize,
+    size_mm: [f64; 2],
+    frame_rate_hz: f64,
+    supersampling: usize,
+    seed: u64,
+    pressure: PressureFile,
+    sensor: SensorFile,
+}
+
+impl Default for TactileFile {
+    fn default() -> Self {
+        let m = TactileModel::default();
+        Self {
+            rows: m.rows,
+            cols: m.cols,
+            size_mm: [m.width_m * 1e3, m.height_m * 1e3],
+            frame_rate_hz: m.frame_rate_hz,
+            supersampling: m.supersampling,
+            seed: m.seed,
+            pressure: PressureFile::default(),
+            sensor: SensorFile::default(),
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct PressureFile {
+    stiffness_pa_per_m_n: f64,
+    exponent: f64,
+    indentation_mm: f64,
+    layer_radius_mm: f64,
+}
+
+impl Default for PressureFile {
+    fn default() -> Self {
+        let p = PressureLaw::default();
+        Self {
+            stiffness_pa_per_m_n: p.stiffness_pa_per_m_n,
+            exponent: p.exponent,
+            indentation_mm: p.indentation_m * 1e3,
+            layer_radius_mm: p.layer_radius_m * 1e3,
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct SensorFile {
+    gain_sigma: f64,
+    crosstalk: f64,
+    noise_sigma_kpa: f64,
+    dead_fraction: f64,
+    saturation_kpa: f64,
+    quantization_bits: u32,
+    full_scale_kpa: f64,
+}
+
+impl Default for SensorFile {
+    fn default() -> Self {
+        Self {
+            gain_sigma: 0.0,
+            crosstalk: 0.0,
+            noise_sigma_kpa: 0.0,
+            dead_fraction: 0.0,
+            saturation_kpa: 0.0,
+            quantization_bits: 0,
+            full_scale_kpa: TactileModel::default().noise.full_scale_pa * 1e-3,
+        }
+    }
+}
+
+fn tactile_model(path: &Path, f: &TactileFile) -> Result<TactileModel, ModelError> {
+    let c = Check::new(path, "tactile");
+    let side = 1..=MAX_TACTELS_PER_SIDE;
+    if !side.contains(&f.rows) {
+        return Err(c.err(
+            "rows",
+            format!("must lie in 1..={MAX_TACTELS_PER_SIDE}, got {}", f.rows),
+        ));
+    }
+    if !side.contains(&f.cols) {
+        return Err(c.err(
+            "cols",
+            format!("must lie in 1..={MAX_TACTELS_PER_SIDE}, got {}", f.cols),
+        ));
+    }
+    if !(1..=16).contains(&f.supersampling) {
+        return Err(c.err(
+            "supersampling",
+            format!("must lie in 1..=16, got {}", f.supersampling),
+        ));
+    }
+    let w = c.positive("size_mm[0]", f.size_mm[0])? * 1e-3;
+    let h = c.positive("size_mm[1]", f.size_mm[1])? * 1e-3;
+    let rate = c.positive("frame_rate_hz", f.frame_rate_hz)?;
+    let p = Check::new(path, "tactile.pressure");
+    let pressure = PressureLaw {
+        stiffness_pa_per_m_n: p
+            .positive("stiffness_pa_per_m_n", f.pressure.stiffness_pa_per_m_n)?,
+        exponent: p.range("exponent", f.pressure.exponent, 0.0, 10.0)?,
+        indentation_m: p.positive("indentation_mm", f.pressure.indentation_mm)? * 1e-3,
+        layer_radius_m: p.positive("layer_radius_mm", f.pressure.layer_radius_mm)? * 1e-3,
+    };
+    let s = Check::new(path, "tactile.sensor");
+    let sat = s.non_negative("saturation_kpa", f.sensor.saturation_kpa)?;
+    if f.sensor.quantization_bits > 24 {
+        return Err(s.err(
+            "quantization_bits",
+            format!(
+                "must lie in 0..=24 (0: off), got {}",
+                f.sensor.quantization_bits
+            ),
+        ));
+    }
+    let noise = SensorNoise {
+        gain_sigma: s.non_negative("gain_sigma", f.sensor.gain_sigma)?,
+        crosstalk: s.range("crosstalk", f.sensor.crosstalk, 0.0, 0.25)?,
+        noise_sigma_pa: s.non_negative("noise_sigma_kpa", f.sensor.noise_sigma_kpa)? * 1e3,
+        dead_fraction: s.range("dead_fraction", f.sensor.dead_fraction, 0.0, 1.0)?,
+        saturation_pa: (sat > 0.0).then_some(sat * 1e3),
+        quantization_bits: (f.sensor.quantization_bits > 0).then_some(f.sensor.quantization_bits),
+        full_scale_pa: s.positive("full_scale_kpa", f.sensor.full_scale_kpa)? * 1e3,
+    };
+    Ok(TactileModel {
+        rows: f.rows,
+        cols: f.cols,
+        width_m: w,
+        height_m: h,
+        frame_rate_hz: rate,
+        supersampling: f.supersampling,
+        pressure,
+        noise,
+        seed: f.seed,
+    })
 }
 
 fn default_joint_model() -> JointModel {
@@ -157,6 +322,8 @@ pub struct HandModel {
     pub motor: MotorModel,
     /// Exactly three fingers, f1..f3.
     pub fingers: Vec<FingerModel>,
+    /// The fingertip tactile pads (the same on every finger).
+    pub tactile: TactileModel,
 }
 
 /// The number of fingers the testbed's planner and matcher are built for.
@@ -254,7 +421,9 @@ impl HandModel {
                 links,
             });
         }
+        let tactile = tactile_model(path, &f.tactile)?;
         Ok(Self {
+            tactile,
             name: f.name,
             path: path.to_path_buf(),
             fingertip_radius_m,

@@ -1,0 +1,381 @@
+//! Tactile features S = {elist, slist, plist} (seed eq. 5) from one frame.
+//!
+//! 1. Threshold at a fraction of the frame's peak (the loaded patch).
+//! 2. `elist`: sub-tactel edge points where the threshold is crossed between 4-neighbours
+//!    (linear interpolation between tactel centres, as vision's sub-pixel edges), each with
+//!    the unit normal pointing into the patch. The pad border is not an edge.
+//! 3. The points are ordered along the contour by angle about the patch centroid (the
+//!    patch of a convex object is star-shaped about it), starting after the largest gap.
+//! 4. `slist`: recursive splitting at the point farthest from the chord (tolerance half a
+//!    tactel), then a total-least-squares line per piece, oriented with the patch on its
+//!    left (counter-clockwise round the object, like polygon edges).
+//! 5. `plist`: each segment's centre and direction in the pad frame and in the world, and
+//!    `corners`: intersections of consecutive segments meeting at more than 20°.
+
+use nalgebra::{Point2, Vector2};
+
+use super::model::TactileModel;
+use super::pad::TactileFrame;
+
+/// A point on the patch boundary.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EdgePoint {
+    /// Position in the pad frame (u, v), metres.
+    pub point_in_pad: Point2<f64>,
+    /// Unit normal pointing into the loaded patch, pad frame.
+    pub normal_in_pad: Vector2<f64>,
+}
+
+/// A straight piece of the patch boundary.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    /// Index of its first point in `elist`.
+    pub first: usize,
+    /// Index of its last point in `elist` (inclusive).
+    pub last: usize,
+    /// Start point on the fitted line, pad frame, metres.
+    pub start_in_pad: Point2<f64>,
+    /// End point on the fitted line, pad frame, metres.
+    pub end_in_pad: Point2<f64>,
+    /// RMS distance of its points from the line, metres.
+    pub rms_m: f64,
+}
+
+/// Location and orientation of a segment (seed: "parameters tied to segments").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SegmentParams {
+    /// Midpoint, pad frame, metres.
+    pub centre_in_pad: Point2<f64>,
+    /// Direction angle in the pad frame (patch on the left), radians in (−π, π].
+    pub angle_in_pad_rad: f64,
+    /// Midpoint in the world, metres.
+    pub centre_in_world: Point2<f64>,
+    /// Direction angle in the world, radians in (−π, π].
+    pub angle_in_world_rad: f64,
+    /// Length, metres.
+    pub length_m: f64,
+}
+
+/// Tactile features S of one frame.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TactileFeatures {
+    /// Edge points in contour order.
+    pub elist: Vec<EdgePoint>,
+    /// Segments in contour order.
+    pub slist: Vec<Segment>,
+    /// One entry per segment.
+    pub plist: Vec<SegmentParams>,
+    /// Corners (consecutive segments' intersections), pad frame, metres.
+    pub corners_in_pad: Vec<Point2<f64>>,
+    /// Corners in the world, metres.
+    pub corners_in_world: Vec<Point2<f64>>,
+    /// The threshold used, pascals (0 for an empty frame).
+    pub threshold_pa: f64,
+}
+
+impl TactileFeatures {
+    fn clear(&mut self) {
+        self.elist.clear();
+        self.slist.clear();
+        self.plist.clear();
+        self.corners_in_pad.clear();
+        self.corners_in_world.clear();
+        self.threshold_pa = 0.0;
+    }
+
+    /// Copies `other` into `self`, reusing capacity.
+    pub fn copy_from(&mut self, other: &TactileFeatures) {
+        self.elist.clone_from(&other.elist);
+        self.slist.clone_from(&other.slist);
+        self.plist.clone_from(&other.plist);
+        self.corners_in_pad.clone_from(&other.corners_in_pad);
+        self.corners_in_world.clone_from(&other.corners_in_world);
+        self.threshold_pa = other.threshold_pa;
+    }
+}
+
+/// Extraction parameters and scratch (planned once per pad size).
+#[derive(Debug, Clone)]
+pub struct FeatureExtractor {
+    /// Patch threshold as a fraction of the frame's peak pressure.
+    pub threshold_fraction: f64,
+    /// Frames whose peak is at most this are empty, pascals.
+    pub min_peak_pa: f64,
+    /// Split tolerance (largest distance from the chord), metres.
+    pub split_tolerance_m: f64,
+    /// Fewest points a segment must have.
+    pub min_points: usize,
+    /// Smallest turn between consecutive segments that makes a corner, radians.
+    pub min_corner_angle_rad: f64,
+    /// Consecutive segments turning less than this are merged, radians.
+    pub merge_angle_rad: f64,
+    pitch_u: f64,
+    pitch_v: f64,
+    half_w: f64,
+    half_h: f64,
+    order: Vec<(f64, usize)>,
+    points: Vec<EdgePoint>,
+    stack: Vec<(usize, usize)>,
+    breaks: Vec<usize>,
+}
+
+impl FeatureExtractor {
+    /// Defaults for `model`'s pad: threshold at half the peak, tolerance half a tactel.
+    pub fn new(model: &TactileModel) -> Self {
+        let n = model.rows * model.cols;
+        Self {
+            threshold_fraction: 0.5,
+            min_peak_pa: 1.0,
+            split_tolerance_m: 0.5 * model.pitch_u_m().min(model.pitch_v_m()),
+            min_points: 3,
+            min_corner_angle_rad: 20f64.to_radians(),
+            merge_angle_rad: 8f64.to_radians(),
+            pitch_u: model.pitch_u_m(),
+            pitch_v: model.pitch_v_m(),
+            half_w: 0.5 * model.width_m,
+            half_h: 0.5 * model.height_m,
+            order: Vec::with_capacity(2 * n),
+            points: Vec::with_capacity(2 * n),
+            stack: Vec::with_capacity(64),
+            breaks: Vec::with_capacity(64),
+        }
+    }
+
+    fn centre(&self, r: usize, c: usize) -> Point2<f64> {
+        Point2::new(
+            (c as f64 + 0.5) * self.pitch_u - self.half_w,
+            (r as f64 + 0.5) * self.pitch_v - self.half_h,
+        )
+    }
+
+    /// Extracts S from `frame` into `out` (cleared first; capacity reused).
+    pub fn extract(&mut self, frame: &TactileFrame, out: &mut TactileFeatures) {
+        out.clear();
+        let (rows, cols) = (frame.rows, frame.cols);
+        let p = &frame.pressure_pa;
+        let peak = p.iter().copied().fold(0.0f64, f64::max);
+        if peak <= self.min_peak_pa {
+            return;
+        }
+        let t = self.threshold_fraction * peak;
+        out.threshold_pa = t;
+        let (pu, pv) = (self.pitch_u, self.pitch_v);
+        // Edge points and the patch centroid.
+        self.points.clear();
+        let mut centroid = Vector2::zeros();
+        let mut count = 0.0;
+        for r in 0..rows {
+            for c in 0..cols {
+                let a = p[r * cols + c];
+                let ca = self.centre(r, c);
+                if a >= t {
+                    centroid += ca.coords;
+                    count += 1.0;
+                }
+                let points = &mut self.points;
+                let mut cross = |b: f64, cb: Point2<f64>| {
+                    if (a >= t) != (b >= t) {
+                        let f = ((t - a) / (b - a)).clamp(0.0, 1.0);
+                        let d = cb - ca;
+                        let n = if b >= t { d } else { -d };
+                        points.push(EdgePoint {
+                            point_in_pad: ca + d * f,
+                            normal_in_pad: n.normalize(),
+                        });
+                    }
+                };
+                if c + 1 < cols {
+                    cross(p[r * cols + c + 1], ca + Vector2::new(pu, 0.0));
+                }
+                if r + 1 < rows {
+                    cross(p[(r + 1) * cols + c], ca + Vector2::new(0.0, pv));
+                }
+            }
+        }
+        if self.points.len() < self.min_points || count == 0.0 {
+            return;
+        }
+        let centroid = Point2::from(centroid / count);
+        // Contour order by angle about the centroid, starting after the largest gap.
+        self.order.clear();
+        for (i, e) in self.points.iter().enumerate() {
+            let d = e.point_in_pad - centroid;
+            self.order.push((d.y.atan2(d.x), i));
+        }
+        self.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let n = self.order.len();
+        let mut start = 0;
+        let mut gap = self.order[0].0 + std::f64::consts::TAU - self.order[n - 1].0;
+        for k in 1..n {
+            let g = self.order[k].0 - self.order[k - 1].0;
+            if g > gap {
+                gap = g;
+                start = k;
+            }
+        }
+        for k in 0..n {
+            out.elist.push(self.points[self.order[(start + k) % n].1]);
+        }
+        // Recursive split (explicit stack); `breaks` collects split indices.
+        self.breaks.clear();
+        self.breaks.push(0);
+        self.breaks.push(n - 1);
+        self.stack.clear();
+        self.stack.push((0, n - 1));
+        while let Some((a, b)) = self.stack.pop() {
+            if b <= a + 1 {
+                continue;
+            }
+            let pa = out.elist[a].point_in_pad;
+            let pb = out.elist[b].point_in_pad;
+            let chord = pb - pa;
+            let len = chord.norm();
+            let (mut far, mut far_d) = (a, 0.0);
+            for k in a + 1..b {
+                let q = out.elist[k].point_in_pad - pa;
+                let d = if len > 0.0 {
+                    (chord.x * q.y - chord.y * q.x).abs() / len
+                } else {
+                    q.norm()
+                };
+                if d > far_d {
+                    far_d = d;
+                    far = k;
+                }
+            }
+            if far_d > self.split_tolerance_m {
+                self.breaks.push(far);
+                self.stack.push((a, far));
+                self.stack.push((far, b));
+            }
+        }
+        self.breaks.sort_unstable();
+        self.breaks.dedup();
+        // Fit each piece; merge consecutive pieces that turn less than the merge angle.
+        let mut k = 0;
+        while k + 1 < self.breaks.len() {
+            let (a, b) = (self.breaks[k], self.breaks[k + 1]);
+            if let Some(s) = self.fit(&out.elist, a, b, k > 0, k + 2 < self.breaks.len()) {
+                if let Some(prev) = out.slist.last().copied()
+                    && prev.last == a
+                    && turn(&prev, &s).abs() < self.merge_angle_rad
+                    && let Some(m) = self.fit(&out.elist, prev.first, b, false, false)
+                {
+                    *out.slist.last_mut().expect("just read") = m;
+                } else {
+                    out.slist.push(s);
+                }
+            }
+            k += 1;
+        }
+        let pose = frame.world_from_pad;
+        for s in &out.slist {
+            let d = s.end_in_pad - s.start_in_pad;
+            let angle = d.y.atan2(d.x);
+            let centre = Point2::from((s.start_in_pad.coords + s.end_in_pad.coords) * 0.5);
+            out.plist.push(SegmentParams {
+                centre_in_pad: centre,
+                angle_in_pad_rad: angle,
+                centre_in_world: pose.transform_point(centre),
+                angle_in_world_rad: crate::hand::wrap_angle(angle + pose.angle_rad),
+                length_m: d.norm(),
+            });
+        }
+        for w in out.slist.windows(2) {
+            let (s0, s1) = (w[0], w[1]);
+            if turn(&s0, &s1).abs() < self.min_corner_angle_rad {
+                continue;
+            }
+            if let Some(x) = intersect(&s0, &s1) {
+                let margin = 2.0 * self.pitch_u.max(self.pitch_v);
+                if x.x.abs() <= self.half_w + margin && x.y.abs() <= self.half_h + margin {
+                    out.corners_in_pad.push(x);
+                    out.corners_in_world.push(pose.transform_point(x));
+                }
+            }
+        }
+    }
+
+    /// Total-least-squares line through elist[a..=b] (dropping the shared split point at
+    /// an end that meets another piece, where the coverage rounds the corner), oriented
+    /// with the patch on its left.
+    fn fit(
+        &self,
+        e: &[EdgePoint],
+        a: usize,
+        b: usize,
+        trim_start: bool,
+        trim_end: bool,
+    ) -> Option<Segment> {
+        let mut lo = a;
+        let mut hi = b;
+        if trim_start && hi - lo + 1 > self.min_points + 1 {
+            lo += 1;
+        }
+        if trim_end && hi - lo + 1 > self.min_points + 1 {
+            hi -= 1;
+        }
+        let m = hi + 1 - lo;
+        if m < self.min_points {
+            return None;
+        }
+        let pts = &e[lo..=hi];
+        let mean = pts
+            .iter()
+            .map(|q| q.point_in_pad.coords)
+            .sum::<Vector2<f64>>()
+            / m as f64;
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for q in pts {
+            let d = q.point_in_pad.coords - mean;
+            sxx += d.x * d.x;
+            sxy += d.x * d.y;
+            syy += d.y * d.y;
+        }
+        // Principal direction of the 2x2 scatter matrix.
+        let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+        let mut dir = Vector2::new(theta.cos(), theta.sin());
+        let inward: Vector2<f64> = pts.iter().map(|q| q.normal_in_pad).sum();
+        if Vector2::new(-dir.y, dir.x).dot(&inward) < 0.0 {
+            dir = -dir;
+        }
+        let normal = Vector2::new(-dir.y, dir.x);
+        let mut rss = 0.0;
+        let (mut tmin, mut tmax) = (f64::MAX, f64::MIN);
+        for q in &e[a..=b] {
+            let d = q.point_in_pad.coords - mean;
+            let t = d.dot(&dir);
+            tmin = tmin.min(t);
+            tmax = tmax.max(t);
+        }
+        for q in pts {
+            let d = (q.point_in_pad.coords - mean).dot(&normal);
+            rss += d * d;
+        }
+        Some(Segment {
+            first: a,
+            last: b,
+            start_in_pad: Point2::from(mean + dir * tmin),
+            end_in_pad: Point2::from(mean + dir * tmax),
+            rms_m: (rss / m as f64).sqrt(),
+        })
+    }
+}
+
+fn turn(s0: &Segment, s1: &Segment) -> f64 {
+    let d0 = s0.end_in_pad - s0.start_in_pad;
+    let d1 = s1.end_in_pad - s1.start_in_pad;
+    (d0.x * d1.y - d0.y * d1.x).atan2(d0.dot(&d1))
+}
+
+fn intersect(s0: &Segment, s1: &Segment) -> Option<Point2<f64>> {
+    let d0 = s0.end_in_pad - s0.start_in_pad;
+    let d1 = s1.end_in_pad - s1.start_in_pad;
+    let den = d0.x * d1.y - d0.y * d1.x;
+    if den.abs() < 1e-18 {
+        return None;
+    }
+    let w = s1.start_in_pad - s0.start_in_pad;
+    let t = (w.x * d1.y - w.y * d1.x) / den;
+    Some(s0.start_in_pad + d0 * t)
+}
