@@ -1,6 +1,10 @@
 //! Tactile features S = {elist, slist, plist} (seed eq. 5) from one frame.
 //!
-//! 1. Threshold at a fraction of the frame's peak (the loaded patch).
+//! 1. Flat-field correction: the frame is divided by the pad's nominal law profile k·dⁿ
+//!    (a property of the sensor design, normalised to a peak of 1), so that the patch is
+//!    one level inside and the threshold crossing sits on the object boundary wherever it
+//!    lies in the pad; tactels the layer does not load (d = 0) never read. Then threshold
+//!    at a fraction of the corrected frame's peak (the loaded patch).
 //! 2. `elist`: sub-tactel edge points where the threshold is crossed between 4-neighbours
 //!    (linear interpolation between tactel centres, as vision's sub-pixel edges), each with
 //!    the unit normal pointing into the patch. The pad border is not an edge.
@@ -113,6 +117,8 @@ pub struct FeatureExtractor {
     pitch_v: f64,
     half_w: f64,
     half_h: f64,
+    profile: Vec<f64>,
+    flat: Vec<f64>,
     order: Vec<(f64, usize)>,
     points: Vec<EdgePoint>,
     stack: Vec<(usize, usize)>,
@@ -123,7 +129,22 @@ impl FeatureExtractor {
     /// Defaults for `model`'s pad: threshold at half the peak, tolerance half a tactel.
     pub fn new(model: &TactileModel) -> Self {
         let n = model.rows * model.cols;
+        let law = model.pressure;
+        let mut profile = Vec::with_capacity(n);
+        for r in 0..model.rows {
+            for c in 0..model.cols {
+                let (u, v) = model.tactel_centre(r, c);
+                let d = (law.indentation_m - (u * u + v * v) / (2.0 * law.layer_radius_m)).max(0.0);
+                profile.push(d.powf(law.exponent));
+            }
+        }
+        let top = profile.iter().copied().fold(0.0f64, f64::max);
+        if top > 0.0 {
+            profile.iter_mut().for_each(|w| *w /= top);
+        }
         Self {
+            profile,
+            flat: vec![0.0; n],
             threshold_fraction: 0.5,
             min_peak_pa: 1.0,
             split_tolerance_m: 0.5 * model.pitch_u_m().min(model.pitch_v_m()),
@@ -152,11 +173,20 @@ impl FeatureExtractor {
     pub fn extract(&mut self, frame: &TactileFrame, out: &mut TactileFeatures) {
         out.clear();
         let (rows, cols) = (frame.rows, frame.cols);
-        let p = &frame.pressure_pa;
-        let peak = p.iter().copied().fold(0.0f64, f64::max);
-        if peak <= self.min_peak_pa {
+        let raw_peak = frame.pressure_pa.iter().copied().fold(0.0f64, f64::max);
+        if raw_peak <= self.min_peak_pa || frame.pressure_pa.len() != self.profile.len() {
             return;
         }
+        for ((f, &x), &w) in self
+            .flat
+            .iter_mut()
+            .zip(&frame.pressure_pa)
+            .zip(&self.profile)
+        {
+            *f = if w > 0.0 { x / w } else { 0.0 };
+        }
+        let p = &self.flat;
+        let peak = p.iter().copied().fold(0.0f64, f64::max);
         let t = self.threshold_fraction * peak;
         out.threshold_pa = t;
         let (pu, pv) = (self.pitch_u, self.pitch_v);

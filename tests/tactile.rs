@@ -1,0 +1,547 @@
+//! Synthetic tactile arrays: pads pressed by real grasps on the box, the features S against
+//! the object's true geometry, the force bookkeeping, and the sensor model's statistics.
+
+mod common;
+
+use grasplab::model::{HandModel, Model, Pose2};
+use grasplab::tactile::{
+    PadSensorModel, SensorNoise, TactileModel, TactileObserver, TactileSensor,
+};
+use grasplab::trial::{Grasped, Phase, execute_grasp};
+use nalgebra::{Point2, Vector2};
+
+/// One tactel of the default pad (10 mm / 16).
+const PITCH_M: f64 = 0.010 / 16.0;
+
+fn box_scene(angle_deg: f64, contacts: &str, forces: &str) -> Model {
+    common::scene(&format!(
+        r#"
+seed = 7
+[object]
+asset = "../assets/objects/box.toml"
+position_mm = [0.0, 0.0]
+angle_deg = {angle_deg}
+mass_kg = 0.1
+[hand]
+asset = "../assets/hands/three_finger.toml"
+[grasp]
+contacts = [{contacts}]
+{forces}
+"#
+    ))
+}
+
+const MID: &str = "{ edge = 2, at = 0.5 }, { edge = 0, at = 0.25 }, { edge = 0, at = 0.75 }";
+/// f2 and f3 2.5 mm from the bottom corners (edge 0 is 50 mm long).
+const CORNERS: &str = "{ edge = 2, at = 0.5 }, { edge = 0, at = 0.05 }, { edge = 0, at = 0.95 }";
+
+fn grasp(model: &Model) -> (Grasped, TactileObserver) {
+    let mut obs = TactileObserver::new(TactileSensor::from_model(model).unwrap());
+    let spec = model.grasp.clone().expect("scene gives a grasp");
+    let Ok(g) = execute_grasp(model, &spec, &mut obs) else {
+        panic!("grasp could not be executed");
+    };
+    (g, obs)
+}
+
+/// The world pose of the object's edge `i` (start, CCW direction).
+fn edge_in_world(model: &Model, pose: &Pose2, i: usize) -> (Point2<f64>, Vector2<f64>) {
+    let e = model.object.asset.polygon.edge(i);
+    let a = pose.transform_point(e.start);
+    let b = pose.transform_point(e.end);
+    (a, (b - a).normalize())
+}
+
+fn angle_diff(a: f64, b: f64) -> f64 {
+    grasplab::hand::wrap_angle(a - b).abs()
+}
+
+fn dist_to_line(p: Point2<f64>, a: Point2<f64>, d: Vector2<f64>) -> f64 {
+    let q = p - a;
+    (d.x * q.y - d.y * q.x).abs()
+}
+
+#[test]
+fn straight_edge_is_located_within_one_tactel_and_5_degrees() {
+    // Rotated box so that the edge's world angle is not an axis.
+    let model = box_scene(20.0, MID, "");
+    let (g, _) = grasp(&model);
+    let mut sensor = TactileSensor::from_model(&model).unwrap();
+    sensor.sample_now(&g.world);
+    let pose = g.world.object_pose();
+    // f1 presses the middle of the top edge (edge 2).
+    let (a, d) = edge_in_world(&model, &pose, 2);
+    let frame = &sensor.frames()[0];
+    let s = &sensor.features()[0];
+    assert!(frame.touching);
+    assert_eq!(s.slist.len(), 1, "one straight edge: {:?}", s.plist);
+    let p = s.plist[0];
+    let off = dist_to_line(p.centre_in_world, a, d);
+    let dang = angle_diff(p.angle_in_world_rad, d.y.atan2(d.x));
+    eprintln!(
+        "edge: offset {:.3} mm, angle error {:.3}°, length {:.2} mm, {} edge points",
+        off * 1e3,
+        dang.to_degrees(),
+        p.length_m * 1e3,
+        s.elist.len()
+    );
+    assert!(off < PITCH_M, "edge offset {off} m");
+    assert!(dang < 5f64.to_radians(), "angle error {dang} rad");
+    // Every edge point lies within one tactel of the true edge.
+    for e in &s.elist {
+        let w = frame.world_from_pad.transform_point(e.point_in_pad);
+        assert!(dist_to_line(w, a, d) < PITCH_M);
+    }
+    // The segment spans (nearly) the pad: the edge crosses the whole 10 mm.
+    assert!(p.length_m > 0.008, "length {}", p.length_m);
+}
+
+#[test]
+fn near_a_corner_both_edges_appear_and_meet_at_the_corner() {
+    let model = box_scene(0.0, CORNERS, "");
+    let (g, _) = grasp(&model);
+    let mut sensor = TactileSensor::from_model(&model).unwrap();
+    sensor.sample_now(&g.world);
+    let pose = g.world.object_pose();
+    let verts = model.object.asset.polygon.vertices();
+    // Box vertices CCW from (-25, -20): f2 is near vertex 0, f3 near vertex 1.
+    for (finger, corner, edges) in [(1, 0, [3, 0]), (2, 1, [0, 1])] {
+        let truth = pose.transform_point(verts[corner]);
+        let s = &sensor.features()[finger];
+        assert!(sensor.frames()[finger].touching);
+        assert_eq!(
+            s.slist.len(),
+            2,
+            "f{}: two edges: {:?}",
+            finger + 1,
+            s.plist
+        );
+        assert_eq!(s.corners_in_world.len(), 1);
+        let err = (s.corners_in_world[0] - truth).norm();
+        for (k, &e) in edges.iter().enumerate() {
+            let (a, d) = edge_in_world(&model, &pose, e);
+            let p = s.plist[k];
+            assert!(
+                dist_to_line(p.centre_in_world, a, d) < PITCH_M,
+                "f{} edge {e}",
+                finger + 1
+            );
+            assert!(angle_diff(p.angle_in_world_rad, d.y.atan2(d.x)) < 5f64.to_radians());
+        }
+        eprintln!("f{}: corner error {:.3} mm", finger + 1, err * 1e3);
+        assert!(err < PITCH_M, "corner error {err} m");
+    }
+}
+
+#[test]
+fn ideal_frames_sum_to_the_physics_force_and_are_blank_without_contact() {
+    let model = box_scene(0.0, MID, "");
+    let (_, obs) = grasp(&model);
+    let mut touching = 0;
+    let mut blank = 0;
+    for s in &obs.samples {
+        for f in &s.fingers {
+            assert_eq!(f.frame, f.ideal, "the ideal model is the identity");
+            if f.frame.touching {
+                let rel = (f.frame.total_force_n() - f.frame.normal_force_n).abs()
+                    / f.frame.normal_force_n;
+                assert!(
+                    rel < 0.05,
+                    "sum {} vs physics {}",
+                    f.frame.total_force_n(),
+                    f.frame.normal_force_n
+                );
+                touching += 1;
+            } else {
+                assert!(f.frame.pressure_pa.iter().all(|&p| p == 0.0));
+                assert!(f.features.elist.is_empty() && f.features.slist.is_empty());
+                blank += 1;
+            }
+        }
+    }
+    eprintln!(
+        "{} samples: {touching} touching, {blank} blank pad frames",
+        obs.samples.len()
+    );
+    // The approach starts 8 mm away (blank) and the squeeze holds (touching).
+    assert!(obs.samples[0].fingers.iter().all(|f| !f.frame.touching));
+    assert!(touching >= 3 && blank >= 3);
+    assert_eq!(obs.samples.last().unwrap().phase, Phase::Squeeze);
+}
+
+#[test]
+fn frames_are_sampled_at_the_frame_rate_and_held_between() {
+    let model = box_scene(0.0, MID, "");
+    let (_, obs) = grasp(&model);
+    let period = model.hand.model.tactile.frame_period_s();
+    let dt = model.trial.dt_s;
+    // Samples on the first step and then on the grid t = k / rate (held in between).
+    assert!(obs.samples[0].time_s <= dt * 1.5);
+    for (k, s) in obs.samples.iter().enumerate().skip(1) {
+        assert!(
+            (s.time_s - k as f64 * period).abs() <= 0.5 * dt + 1e-6,
+            "sample {k} at {} s",
+            s.time_s
+        );
+    }
+    for w in obs.samples.windows(2).skip(1) {
+        let gap = w[1].time_s - w[0].time_s;
+        assert!((gap - period).abs() <= 0.5 * dt + 1e-6, "gap {gap} s");
+    }
+}
+
+#[test]
+fn without_contact_the_pad_sits_on_the_distal_side() {
+    let model = box_scene(0.0, MID, "");
+    let mut obs = TactileObserver::new(TactileSensor::from_model(&model).unwrap());
+    let spec = model.grasp.clone().unwrap();
+    let _ = execute_grasp(&model, &spec, &mut obs);
+    let first = &obs.samples[0];
+    let r = model.hand.model.fingertip_radius_m;
+    for f in &first.fingers {
+        assert!(!f.frame.touching);
+        // The pad origin is f_r from the fingertip centre; check against the planned
+        // approach geometry: f1 approaches the top edge from above (normal −y).
+        let o = Point2::from(f.frame.world_from_pad.translation);
+        assert!(o.coords.norm() < 0.2);
+    }
+    let f1 = &first.fingers[0].frame;
+    // f1's distal direction points down onto the top edge at the start of the approach.
+    let v_axis = f1.world_from_pad.transform_vector(Vector2::new(0.0, 1.0));
+    assert!(v_axis.y < -0.5, "f1 pad faces {v_axis:?}");
+    assert!(f1.world_from_pad.translation.y > 0.020 + 0.5 * r);
+}
+
+#[test]
+fn doubling_the_squeeze_force_doubles_the_summed_tactel_force() {
+    let f = |scale: f64| {
+        let forces = format!("forces_n = [{}, {}, {}]", 2.0 * scale, scale, scale);
+        let model = box_scene(0.0, MID, &forces);
+        let (g, _) = grasp(&model);
+        let mut sensor = TactileSensor::from_model(&model).unwrap();
+        sensor.sample_now(&g.world);
+        let sums: Vec<f64> = sensor.frames().iter().map(|f| f.total_force_n()).collect();
+        sums
+    };
+    let one = f(1.0);
+    let two = f(2.0);
+    for i in 0..3 {
+        let ratio = two[i] / one[i];
+        eprintln!(
+            "f{}: {:.3} N -> {:.3} N, ratio {ratio:.4}",
+            i + 1,
+            one[i],
+            two[i]
+        );
+        // The squeeze regulates the contact force to its command within a few percent
+        // (README: 3.98, 1.99, 1.99 N for 4, 2, 2), so the ratio is 2 within 5 %.
+        assert!((ratio - 2.0).abs() < 0.1, "ratio {ratio}");
+    }
+}
+
+// ---- sensor model statistics on many frames (constant ideal input) ----
+
+fn pad(noise: SensorNoise, seed: u64) -> PadSensorModel {
+    PadSensorModel::new(&noise, 16, 16, seed)
+}
+
+fn full_scale() -> SensorNoise {
+    SensorNoise {
+        full_scale_pa: 400e3,
+        ..SensorNoise::default()
+    }
+}
+
+#[test]
+fn gaussian_noise_has_its_mean_and_sigma() {
+    let sigma = 2e3;
+    let mut m = pad(
+        SensorNoise {
+            noise_sigma_pa: sigma,
+            ..full_scale()
+        },
+        3,
+    );
+    let ideal = vec![50e3; 256];
+    let mut out = vec![0.0; 256];
+    let (mut s1, mut s2, mut n) = (0.0, 0.0, 0.0);
+    for _ in 0..400 {
+        m.apply(&ideal, &mut out);
+        for &y in &out {
+            let e = y - 50e3;
+            s1 += e;
+            s2 += e * e;
+            n += 1.0;
+        }
+    }
+    let mean = s1 / n;
+    let sd = (s2 / n - mean * mean).sqrt();
+    eprintln!("noise: mean {mean:.1} Pa, sigma {sd:.1} Pa over {n} readings");
+    // Standard error of the mean σ/√n ≈ 6 Pa; of σ ≈ σ/√(2n) ≈ 0.2 %.
+    assert!(mean.abs() < 4.0 * sigma / n.sqrt());
+    assert!((sd / sigma - 1.0).abs() < 0.02);
+}
+
+#[test]
+fn gain_spread_has_its_sigma_and_is_fixed_per_sensor() {
+    let sg = 0.1;
+    let noise = SensorNoise {
+        gain_sigma: sg,
+        ..full_scale()
+    };
+    let (mut s1, mut s2, mut n) = (0.0, 0.0, 0.0);
+    for seed in 0..100 {
+        let mut m = pad(noise, seed);
+        let ideal = vec![10e3; 256];
+        let mut a = vec![0.0; 256];
+        let mut b = vec![0.0; 256];
+        m.apply(&ideal, &mut a);
+        m.apply(&ideal, &mut b);
+        assert_eq!(a, b, "the gain map is fixed, no per-frame noise");
+        for &y in &a {
+            let g = y / 10e3 - 1.0;
+            s1 += g;
+            s2 += g * g;
+            n += 1.0;
+        }
+    }
+    let mean = s1 / n;
+    let sd = (s2 / n - mean * mean).sqrt();
+    eprintln!("gain: mean {:.4}, sigma {sd:.4}", 1.0 + mean);
+    assert!(mean.abs() < 4.0 * sg / n.sqrt());
+    assert!((sd / sg - 1.0).abs() < 0.03);
+}
+
+#[test]
+fn dead_tactels_have_their_fraction_and_always_read_zero() {
+    let f = 0.1;
+    let noise = SensorNoise {
+        dead_fraction: f,
+        noise_sigma_pa: 500.0,
+        ..full_scale()
+    };
+    let (mut dead, mut total) = (0usize, 0usize);
+    for seed in 0..200 {
+        let mut m = pad(noise, seed);
+        let ideal = vec![30e3; 256];
+        let mut out = vec![0.0; 256];
+        for _ in 0..5 {
+            m.apply(&ideal, &mut out);
+            for (i, &y) in out.iter().enumerate() {
+                assert_eq!(y == 0.0, m.dead()[i]);
+            }
+        }
+        dead += m.dead().iter().filter(|&&d| d).count();
+        total += 256;
+    }
+    let frac = dead as f64 / total as f64;
+    let se = (f * (1.0 - f) / total as f64).sqrt();
+    eprintln!("dead fraction {frac:.4} (target {f}, standard error {se:.4})");
+    assert!((frac - f).abs() < 4.0 * se);
+}
+
+#[test]
+fn quantization_gives_two_to_the_n_levels() {
+    for bits in [3u32, 6] {
+        let fs = 400e3;
+        let noise = SensorNoise {
+            quantization_bits: Some(bits),
+            noise_sigma_pa: 20e3,
+            ..full_scale()
+        };
+        let mut m = pad(noise, 11);
+        // A ramp over the full scale, plus noise, over many frames.
+        let ideal: Vec<f64> = (0..256).map(|i| i as f64 / 255.0 * fs).collect();
+        let mut out = vec![0.0; 256];
+        let mut levels = std::collections::BTreeSet::new();
+        let step = fs / ((1u64 << bits) - 1) as f64;
+        for _ in 0..50 {
+            m.apply(&ideal, &mut out);
+            for &y in &out {
+                let k = y / step;
+                assert!((k - k.round()).abs() < 1e-9, "{y} is not a level");
+                assert!((0.0..=fs + 1e-6).contains(&y));
+                levels.insert(k.round() as i64);
+            }
+        }
+        eprintln!("{bits} bits: {} levels", levels.len());
+        assert_eq!(levels.len(), 1 << bits);
+    }
+}
+
+#[test]
+fn saturation_clips_at_the_saturation_pressure() {
+    let sat = 100e3;
+    let noise = SensorNoise {
+        saturation_pa: Some(sat),
+        noise_sigma_pa: 1e3,
+        ..full_scale()
+    };
+    let mut m = pad(noise, 5);
+    let ideal: Vec<f64> = (0..256).map(|i| i as f64 / 255.0 * 200e3).collect();
+    let mut out = vec![0.0; 256];
+    let mut clipped = 0;
+    for _ in 0..100 {
+        m.apply(&ideal, &mut out);
+        for (&y, &x) in out.iter().zip(&ideal) {
+            assert!(y <= sat);
+            if x > sat + 5e3 {
+                assert_eq!(y, sat, "well above saturation reads exactly sat");
+            }
+            if x < sat - 5e3 {
+                assert!(y < sat);
+            }
+            clipped += (y == sat) as usize;
+        }
+    }
+    // Half of the ramp lies above saturation.
+    let frac = clipped as f64 / 25600.0;
+    eprintln!("saturated fraction {frac:.3}");
+    assert!((frac - 0.5).abs() < 0.03);
+}
+
+#[test]
+fn crosstalk_leaks_its_fraction_into_the_four_neighbours() {
+    let c = 0.05;
+    let mut m = pad(
+        SensorNoise {
+            crosstalk: c,
+            ..full_scale()
+        },
+        1,
+    );
+    let mut ideal = vec![0.0; 256];
+    ideal[5 * 16 + 7] = 100e3;
+    let mut out = vec![0.0; 256];
+    m.apply(&ideal, &mut out);
+    for (i, &y) in out.iter().enumerate() {
+        let (r, k) = (i / 16, i % 16);
+        let manhattan = (r as i64 - 5).abs() + (k as i64 - 7).abs();
+        let want = match manhattan {
+            0 => 100e3,
+            1 => c * 100e3,
+            _ => 0.0,
+        };
+        assert!((y - want).abs() < 1e-6, "tactel ({r}, {k}): {y} vs {want}");
+    }
+}
+
+#[test]
+fn the_sensor_model_is_deterministic_for_a_seed() {
+    let noise = SensorNoise {
+        gain_sigma: 0.05,
+        crosstalk: 0.02,
+        noise_sigma_pa: 1e3,
+        dead_fraction: 0.05,
+        saturation_pa: Some(150e3),
+        quantization_bits: Some(8),
+        full_scale_pa: 400e3,
+    };
+    let ideal: Vec<f64> = (0..256).map(|i| (i % 16) as f64 * 8e3).collect();
+    let run = |seed| {
+        let mut m = pad(noise, seed);
+        let mut out = vec![0.0; 256];
+        let mut all = Vec::new();
+        for _ in 0..3 {
+            m.apply(&ideal, &mut out);
+            all.extend_from_slice(&out);
+        }
+        all
+    };
+    assert_eq!(run(9), run(9));
+    assert_ne!(run(9), run(10));
+}
+
+#[test]
+fn a_noisy_grasp_still_shows_the_edge() {
+    // The whole chain with every effect on: the held frames differ from the ideal ones,
+    // and the straight edge is still found within one tactel.
+    let mut model = box_scene(0.0, MID, "");
+    model.hand.model.tactile.noise = SensorNoise {
+        gain_sigma: 0.05,
+        crosstalk: 0.02,
+        noise_sigma_pa: 2e3,
+        dead_fraction: 0.02,
+        saturation_pa: None,
+        quantization_bits: Some(10),
+        full_scale_pa: 400e3,
+    };
+    let (g, _) = grasp(&model);
+    let mut sensor = TactileSensor::from_model(&model).unwrap();
+    sensor.sample_now(&g.world);
+    assert_ne!(sensor.frames()[0], sensor.ideal_frames()[0]);
+    let s = &sensor.features()[0];
+    let (a, d) = edge_in_world(&model, &g.world.object_pose(), 2);
+    assert!(!s.plist.is_empty());
+    let best = s
+        .plist
+        .iter()
+        .map(|p| dist_to_line(p.centre_in_world, a, d))
+        .fold(f64::MAX, f64::min);
+    assert!(best < PITCH_M, "noisy edge offset {best}");
+}
+
+// ---- the [tactile] table of the hand asset ----
+
+fn hand_with(extra: &str) -> Result<HandModel, grasplab::model::ModelError> {
+    let path = common::root().join("assets/hands/three_finger.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    HandModel::parse(&path, &format!("{text}\n{extra}"))
+}
+
+#[test]
+fn the_shipped_hand_has_the_seed_pad() {
+    let h = hand_with("").unwrap();
+    let t = h.tactile;
+    assert_eq!((t.rows, t.cols), (16, 16));
+    assert!((t.width_m - 0.010).abs() < 1e-12 && (t.height_m - 0.010).abs() < 1e-12);
+    assert_eq!(t.frame_rate_hz, 10.0);
+    assert!(t.noise.is_ideal());
+}
+
+#[test]
+fn tactile_table_parses_and_rejects_bad_values_by_key() {
+    let ok = hand_with(
+        "[tactile]\nrows = 8\ncols = 12\nsize_mm = [12, 8]\n[tactile.sensor]\nnoise_sigma_kpa = 1.5\nquantization_bits = 8\nsaturation_kpa = 200\n",
+    )
+    .unwrap();
+    let t = ok.tactile;
+    assert_eq!((t.rows, t.cols), (8, 12));
+    assert!((t.noise.noise_sigma_pa - 1500.0).abs() < 1e-9);
+    assert_eq!(t.noise.quantization_bits, Some(8));
+    assert_eq!(t.noise.saturation_pa, Some(200e3));
+    for (extra, key) in [
+        ("[tactile]\nrows = 0\n", "tactile.rows"),
+        ("[tactile]\nframe_rate_hz = -1\n", "tactile.frame_rate_hz"),
+        (
+            "[tactile.sensor]\ndead_fraction = 1.5\n",
+            "tactile.sensor.dead_fraction",
+        ),
+        (
+            "[tactile.pressure]\nexponent = -1\n",
+            "tactile.pressure.exponent",
+        ),
+    ] {
+        let e = hand_with(extra).unwrap_err().to_string();
+        assert!(e.contains(key) && e.contains("three_finger.toml"), "{e}");
+    }
+    let e = hand_with("[tactile]\nrowz = 4\n").unwrap_err().to_string();
+    assert!(e.contains("rowz"), "{e}");
+}
+
+#[test]
+fn programmatic_models_are_validated() {
+    let poly = grasplab::geometry::Polygon::new(vec![
+        Point2::new(0.0, 0.0),
+        Point2::new(0.01, 0.0),
+        Point2::new(0.0, 0.01),
+    ])
+    .unwrap();
+    let bad = TactileModel {
+        rows: 0,
+        ..TactileModel::default()
+    };
+    assert!(TactileSensor::new(&bad, 0.005, poly.clone()).is_err());
+    assert!(TactileSensor::new(&TactileModel::default(), 0.0, poly.clone()).is_err());
+    assert!(TactileSensor::new(&TactileModel::default(), 0.005, poly).is_ok());
+}
