@@ -486,12 +486,17 @@ fn a_noisy_grasp_still_shows_the_edge() {
 fn hand_with(extra: &str) -> Result<HandModel, grasplab::model::ModelError> {
     let path = common::root().join("assets/hands/three_finger.toml");
     let text = std::fs::read_to_string(&path).unwrap();
-    HandModel::parse(&path, &format!("{text}\n{extra}"))
+    // The shipped asset's own [tactile] table is the file's last; replace it.
+    let head = text.split("\n[tactile]").next().unwrap();
+    HandModel::parse(&path, &format!("{head}\n{extra}"))
 }
 
 #[test]
 fn the_shipped_hand_has_the_seed_pad() {
+    // Without the table (defaults) and as shipped.
+    let shipped = HandModel::load(&common::root().join("assets/hands/three_finger.toml")).unwrap();
     let h = hand_with("").unwrap();
+    assert_eq!(shipped.tactile, h.tactile);
     let t = h.tactile;
     assert_eq!((t.rows, t.cols), (16, 16));
     assert!((t.width_m - 0.010).abs() < 1e-12 && (t.height_m - 0.010).abs() < 1e-12);
@@ -544,4 +549,111 @@ fn programmatic_models_are_validated() {
     assert!(TactileSensor::new(&bad, 0.005, poly.clone()).is_err());
     assert!(TactileSensor::new(&TactileModel::default(), 0.0, poly.clone()).is_err());
     assert!(TactileSensor::new(&TactileModel::default(), 0.005, poly).is_ok());
+}
+
+// ---- the rasterizer and the features on pads placed off the tactel grid ----
+
+/// Frames of the box (identity pose) seen by a pad at `world_from_pad`, ideal, 2 N.
+fn synthetic_features(
+    world_from_pad: Pose2,
+) -> (
+    grasplab::tactile::TactileFrame,
+    grasplab::tactile::TactileFeatures,
+) {
+    use grasplab::tactile::{FeatureExtractor, PadRasterizer, TactileFeatures, TactileFrame};
+    let model = box_scene(0.0, MID, "");
+    let t = model.hand.model.tactile;
+    let mut raster = PadRasterizer::new(&t);
+    let mut frame = TactileFrame::zeros(&t);
+    raster.ideal_frame(
+        &model.object.asset.polygon,
+        &Pose2::identity(),
+        &world_from_pad,
+        true,
+        2.0,
+        &mut frame,
+    );
+    let mut s = TactileFeatures::default();
+    FeatureExtractor::new(&t).extract(&frame, &mut s);
+    (frame, s)
+}
+
+#[test]
+fn edges_at_any_angle_and_offset_are_found_within_one_tactel_and_5_degrees() {
+    // The top edge y = 20 mm (CCW direction −x); pads tilted up to ±30° and shifted up to
+    // ±2 mm along their normal, so that the edge crosses the tactel grid obliquely.
+    let (mut worst_off, mut worst_ang) = (0.0f64, 0.0f64);
+    for tilt_deg in [-30.0f64, -17.0, -5.0, 0.0, 8.0, 23.0, 30.0] {
+        for shift_mm in [-2.0, -0.9, 0.0, 0.31, 1.3, 2.0] {
+            let angle = std::f64::consts::PI + tilt_deg.to_radians();
+            let v_axis = Vector2::new(-angle.sin(), angle.cos());
+            let origin = Vector2::new(0.004, 0.020) - v_axis * shift_mm * 1e-3;
+            let (frame, s) = synthetic_features(Pose2::new(origin, angle));
+            assert!((frame.total_force_n() - 2.0).abs() < 1e-9);
+            assert_eq!(
+                s.slist.len(),
+                1,
+                "tilt {tilt_deg}, shift {shift_mm}: {:?}",
+                s.plist
+            );
+            let p = s.plist[0];
+            let off = (p.centre_in_world.y - 0.020).abs();
+            let ang = angle_diff(p.angle_in_world_rad, std::f64::consts::PI);
+            worst_off = worst_off.max(off);
+            worst_ang = worst_ang.max(ang);
+        }
+    }
+    eprintln!(
+        "oblique edges: worst offset {:.4} mm, worst angle {:.3}°",
+        worst_off * 1e3,
+        worst_ang.to_degrees()
+    );
+    assert!(worst_off < PITCH_M);
+    assert!(worst_ang < 5f64.to_radians());
+}
+
+#[test]
+fn corners_at_any_angle_are_found_within_one_tactel() {
+    // The box corner (25, 20) mm, the pad centred 2-3 mm from it, tilted.
+    let corner = Point2::new(0.025, 0.020);
+    let mut worst = 0.0f64;
+    for tilt_deg in [-25.0f64, -10.0, 0.0, 12.0, 25.0] {
+        for along_mm in [-3.0, -2.5, -2.0] {
+            let angle = std::f64::consts::PI + tilt_deg.to_radians();
+            let origin = Vector2::new(corner.x + along_mm * 1e-3, corner.y);
+            let (_, s) = synthetic_features(Pose2::new(origin, angle));
+            assert_eq!(
+                s.slist.len(),
+                2,
+                "tilt {tilt_deg}, {along_mm} mm: {:?}",
+                s.plist
+            );
+            assert_eq!(s.corners_in_world.len(), 1);
+            worst = worst.max((s.corners_in_world[0] - corner).norm());
+            // The two edges in contour order: the right edge (+y), then the top edge (−x).
+            assert!(
+                angle_diff(s.plist[0].angle_in_world_rad, std::f64::consts::FRAC_PI_2)
+                    < 5f64.to_radians()
+            );
+            assert!(
+                angle_diff(s.plist[1].angle_in_world_rad, std::f64::consts::PI) < 5f64.to_radians()
+            );
+        }
+    }
+    eprintln!("oblique corners: worst error {:.4} mm", worst * 1e3);
+    assert!(worst < PITCH_M);
+}
+
+#[test]
+fn a_noisy_trial_records_identical_samples_for_the_same_seed() {
+    let run = |seed: u64| {
+        let mut model = box_scene(0.0, MID, "");
+        model.hand.model.tactile.seed = seed;
+        model.hand.model.tactile.noise.noise_sigma_pa = 1e3;
+        model.hand.model.tactile.noise.dead_fraction = 0.05;
+        grasp(&model).1.samples
+    };
+    let a = run(3);
+    assert_eq!(a, run(3));
+    assert_ne!(a, run(4));
 }
