@@ -657,3 +657,28 @@ fn a_noisy_trial_records_identical_samples_for_the_same_seed() {
     assert_eq!(a, run(3));
     assert_ne!(a, run(4));
 }
+
+#[test]
+fn a_noisy_untouched_pad_reads_noise_but_shows_no_features() {
+    let mut model = box_scene(0.0, MID, "");
+    model.hand.model.tactile.noise.noise_sigma_pa = 2e3;
+    let mut obs = TactileObserver::new(TactileSensor::from_model(&model).unwrap());
+    let spec = model.grasp.clone().unwrap();
+    let _ = execute_grasp(&model, &spec, &mut obs);
+    let first = &obs.samples[0];
+    for f in &first.fingers {
+        assert!(!f.frame.touching);
+        assert!(f.ideal.pressure_pa.iter().all(|&p| p == 0.0));
+        // Clamped at zero, about half the tactels read positive noise.
+        let positive = f.frame.pressure_pa.iter().filter(|&&p| p > 0.0).count();
+        assert!((64..192).contains(&positive), "{positive} positive tactels");
+        assert!(f.features.elist.is_empty() && f.features.slist.is_empty());
+    }
+    // Once squeezed, the edge is found through the noise.
+    let last = obs.samples.last().unwrap();
+    assert!(
+        last.fingers
+            .iter()
+            .all(|f| f.frame.touching && !f.features.slist.is_empty())
+    );
+}

@@ -103,7 +103,8 @@ impl TactileFeatures {
 pub struct FeatureExtractor {
     /// Patch threshold as a fraction of the frame's peak pressure.
     pub threshold_fraction: f64,
-    /// Frames whose peak is at most this are empty, pascals.
+    /// Frames whose flat-field peak is at most this are empty, pascals (default: 6 σ of
+    /// the read noise, at least 1 Pa, so that a noisy untouched pad shows no features).
     pub min_peak_pa: f64,
     /// Split tolerance (largest distance from the chord), metres.
     pub split_tolerance_m: f64,
@@ -146,7 +147,7 @@ impl FeatureExtractor {
             profile,
             flat: vec![0.0; n],
             threshold_fraction: 0.5,
-            min_peak_pa: 1.0,
+            min_peak_pa: (6.0 * model.noise.noise_sigma_pa).max(1.0),
             split_tolerance_m: 0.5 * model.pitch_u_m().min(model.pitch_v_m()),
             min_points: 3,
             min_corner_angle_rad: 20f64.to_radians(),
@@ -173,8 +174,7 @@ impl FeatureExtractor {
     pub fn extract(&mut self, frame: &TactileFrame, out: &mut TactileFeatures) {
         out.clear();
         let (rows, cols) = (frame.rows, frame.cols);
-        let raw_peak = frame.pressure_pa.iter().copied().fold(0.0f64, f64::max);
-        if raw_peak <= self.min_peak_pa || frame.pressure_pa.len() != self.profile.len() {
+        if frame.pressure_pa.len() != self.profile.len() {
             return;
         }
         for ((f, &x), &w) in self
@@ -187,6 +187,9 @@ impl FeatureExtractor {
         }
         let p = &self.flat;
         let peak = p.iter().copied().fold(0.0f64, f64::max);
+        if peak <= self.min_peak_pa {
+            return;
+        }
         let t = self.threshold_fraction * peak;
         out.threshold_pa = t;
         let (pu, pv) = (self.pitch_u, self.pitch_v);
