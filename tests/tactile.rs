@@ -461,24 +461,48 @@ fn a_noisy_grasp_still_shows_the_edge() {
         gain_sigma: 0.05,
         crosstalk: 0.02,
         noise_sigma_pa: 2e3,
-        dead_fraction: 0.02,
+        dead_fraction: 0.05,
         saturation_pa: None,
         quantization_bits: Some(10),
         full_scale_pa: 400e3,
     };
     let (g, _) = grasp(&model);
-    let mut sensor = TactileSensor::from_model(&model).unwrap();
-    sensor.sample_now(&g.world);
-    assert_ne!(sensor.frames()[0], sensor.ideal_frames()[0]);
-    let s = &sensor.features()[0];
     let (a, d) = edge_in_world(&model, &g.world.object_pose(), 2);
-    assert!(!s.plist.is_empty());
-    let best = s
-        .plist
-        .iter()
-        .map(|p| dist_to_line(p.centre_in_world, a, d))
-        .fold(f64::MAX, f64::min);
-    assert!(best < PITCH_M, "noisy edge offset {best}");
+    let (mut worst_off, mut worst_ang) = (0.0f64, 0.0f64);
+    let mut single = 0;
+    // Ten sensor instances (gain maps, dead tactels, noise) on the same squeezed world.
+    for seed in 0..10 {
+        let mut t = model.hand.model.tactile;
+        t.seed = seed;
+        let mut sensor = TactileSensor::new(
+            &t,
+            model.hand.model.fingertip_radius_m,
+            model.object.asset.polygon.clone(),
+        )
+        .unwrap();
+        sensor.sample_now(&g.world);
+        assert_ne!(sensor.frames()[0], sensor.ideal_frames()[0]);
+        let s = &sensor.features()[0];
+        // Dead tactels inside the patch are filled and notches rejoined; a dead tactel on
+        // the boundary near the pad side can still leave a short extra piece, so the edge
+        // is the longest segment, which must span most of the pad.
+        single += (s.slist.len() == 1) as usize;
+        let p = s
+            .plist
+            .iter()
+            .max_by(|x, y| x.length_m.total_cmp(&y.length_m))
+            .expect("the edge is found");
+        assert!(p.length_m > 0.006, "seed {seed}: {:?}", s.plist);
+        worst_off = worst_off.max(dist_to_line(p.centre_in_world, a, d));
+        worst_ang = worst_ang.max(angle_diff(p.angle_in_world_rad, d.y.atan2(d.x)));
+    }
+    eprintln!(
+        "noisy edge: worst offset {:.3} mm, angle {:.2}° over 10 sensors, {single} with a single segment",
+        worst_off * 1e3,
+        worst_ang.to_degrees()
+    );
+    assert!(worst_off < PITCH_M, "noisy edge offset {worst_off}");
+    assert!(worst_ang < 5f64.to_radians());
 }
 
 // ---- the [tactile] table of the hand asset ----

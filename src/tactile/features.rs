@@ -5,6 +5,8 @@
 //!    one level inside and the threshold crossing sits on the object boundary wherever it
 //!    lies in the pad; tactels the layer does not load (d = 0) never read. Then threshold
 //!    at a fraction of the corrected frame's peak (the loaded patch).
+//!    Isolated tactels (dead ones inside the patch, noise specks outside) are flipped and
+//!    holes are filled (the patch of a simple polygon in the convex pad has none).
 //! 2. `elist`: sub-tactel edge points where the threshold is crossed between 4-neighbours
 //!    (linear interpolation between tactel centres, as vision's sub-pixel edges), each with
 //!    the unit normal pointing into the patch. The pad border is not an edge.
@@ -110,6 +112,9 @@ pub struct FeatureExtractor {
     pub split_tolerance_m: f64,
     /// Fewest points a segment must have.
     pub min_points: usize,
+    /// Shortest segment kept, metres (default two tactels: shorter pieces are notches of
+    /// dead tactels at the pad border or noise, below the pad's resolution).
+    pub min_segment_length_m: f64,
     /// Smallest turn between consecutive segments that makes a corner, radians.
     pub min_corner_angle_rad: f64,
     /// Consecutive segments turning less than this are merged, radians.
@@ -120,6 +125,10 @@ pub struct FeatureExtractor {
     half_h: f64,
     profile: Vec<f64>,
     flat: Vec<f64>,
+    raw_mask: Vec<bool>,
+    mask: Vec<bool>,
+    reached: Vec<bool>,
+    fill: Vec<usize>,
     order: Vec<(f64, usize)>,
     points: Vec<EdgePoint>,
     stack: Vec<(usize, usize)>,
@@ -146,10 +155,15 @@ impl FeatureExtractor {
         Self {
             profile,
             flat: vec![0.0; n],
+            raw_mask: vec![false; n],
+            mask: vec![false; n],
+            reached: vec![false; n],
+            fill: Vec::with_capacity(n),
             threshold_fraction: 0.5,
             min_peak_pa: (6.0 * model.noise.noise_sigma_pa).max(1.0),
             split_tolerance_m: 0.5 * model.pitch_u_m().min(model.pitch_v_m()),
             min_points: 3,
+            min_segment_length_m: 2.0 * model.pitch_u_m().max(model.pitch_v_m()),
             min_corner_angle_rad: 20f64.to_radians(),
             merge_angle_rad: 8f64.to_radians(),
             pitch_u: model.pitch_u_m(),
@@ -193,24 +207,100 @@ impl FeatureExtractor {
         let t = self.threshold_fraction * peak;
         out.threshold_pa = t;
         let (pu, pv) = (self.pitch_u, self.pitch_v);
+        // The patch mask, with isolated tactels (every one of at least three 4-neighbours
+        // disagrees: a dead tactel inside the patch, a noise speck outside) flipped, so that
+        // they do not break the contour.
+        for (m, &x) in self.raw_mask.iter_mut().zip(p) {
+            *m = x >= t;
+        }
+        for r in 0..rows {
+            for c in 0..cols {
+                let i = r * cols + c;
+                let me = self.raw_mask[i];
+                let (mut n, mut disagree) = (0, 0);
+                let mut look = |j: usize| {
+                    n += 1;
+                    disagree += (self.raw_mask[j] != me) as usize;
+                };
+                if r > 0 {
+                    look(i - cols);
+                }
+                if r + 1 < rows {
+                    look(i + cols);
+                }
+                if c > 0 {
+                    look(i - 1);
+                }
+                if c + 1 < cols {
+                    look(i + 1);
+                }
+                self.mask[i] = if n >= 3 && disagree == n { !me } else { me };
+            }
+        }
+        // Fill holes: the object polygon is simply connected, so its patch in the convex pad
+        // has none; unloaded tactels not 4-connected to the pad border (clusters of dead
+        // tactels) belong to the patch.
+        self.fill.clear();
+        self.reached.iter_mut().for_each(|v| *v = false);
+        for r in 0..rows {
+            for c in 0..cols {
+                let i = r * cols + c;
+                let border = r == 0 || c == 0 || r + 1 == rows || c + 1 == cols;
+                if border && !self.mask[i] {
+                    self.reached[i] = true;
+                    self.fill.push(i);
+                }
+            }
+        }
+        while let Some(i) = self.fill.pop() {
+            let (r, c) = (i / cols, i % cols);
+            let mut visit = |j: usize, reached: &mut [bool], fill: &mut Vec<usize>| {
+                if !self.mask[j] && !reached[j] {
+                    reached[j] = true;
+                    fill.push(j);
+                }
+            };
+            if r > 0 {
+                visit(i - cols, &mut self.reached, &mut self.fill);
+            }
+            if r + 1 < rows {
+                visit(i + cols, &mut self.reached, &mut self.fill);
+            }
+            if c > 0 {
+                visit(i - 1, &mut self.reached, &mut self.fill);
+            }
+            if c + 1 < cols {
+                visit(i + 1, &mut self.reached, &mut self.fill);
+            }
+        }
+        for (m, &reached) in self.mask.iter_mut().zip(&self.reached) {
+            *m = *m || !reached;
+        }
         // Edge points and the patch centroid.
         self.points.clear();
         let mut centroid = Vector2::zeros();
         let mut count = 0.0;
         for r in 0..rows {
             for c in 0..cols {
-                let a = p[r * cols + c];
+                let i = r * cols + c;
+                let (a, ma) = (p[i], self.mask[i]);
                 let ca = self.centre(r, c);
-                if a >= t {
+                if ma {
                     centroid += ca.coords;
                     count += 1.0;
                 }
                 let points = &mut self.points;
-                let mut cross = |b: f64, cb: Point2<f64>| {
-                    if (a >= t) != (b >= t) {
-                        let f = ((t - a) / (b - a)).clamp(0.0, 1.0);
+                let mut cross = |b: f64, mb: bool, cb: Point2<f64>| {
+                    if ma != mb {
+                        // Interpolate where the readings agree with the mask; a flipped
+                        // tactel puts the crossing half-way.
+                        let f = if (a >= t) == ma && (b >= t) == mb {
+                            ((t - a) / (b - a)).clamp(0.0, 1.0)
+                        } else {
+                            0.5
+                        };
                         let d = cb - ca;
-                        let n = if b >= t { d } else { -d };
+                        let n = if mb { d } else { -d };
                         points.push(EdgePoint {
                             point_in_pad: ca + d * f,
                             normal_in_pad: n.normalize(),
@@ -218,10 +308,10 @@ impl FeatureExtractor {
                     }
                 };
                 if c + 1 < cols {
-                    cross(p[r * cols + c + 1], ca + Vector2::new(pu, 0.0));
+                    cross(p[i + 1], self.mask[i + 1], ca + Vector2::new(pu, 0.0));
                 }
                 if r + 1 < rows {
-                    cross(p[(r + 1) * cols + c], ca + Vector2::new(0.0, pv));
+                    cross(p[i + cols], self.mask[i + cols], ca + Vector2::new(0.0, pv));
                 }
             }
         }
@@ -301,6 +391,40 @@ impl FeatureExtractor {
             }
             k += 1;
         }
+        let min_len = self.min_segment_length_m;
+        out.slist
+            .retain(|s| (s.end_in_pad - s.start_in_pad).norm() >= min_len);
+        // Rejoin collinear pieces that a notch (dead tactels on the boundary) separated,
+        // dropping the notch's own short sides between them.
+        let mut k = 1;
+        while k < out.slist.len() {
+            if let Some(m) = self.rejoin(&out.elist, out.slist[k - 1], out.slist[k]) {
+                out.slist[k - 1] = m;
+                out.slist.remove(k);
+                continue;
+            }
+            let mut joined = false;
+            for skip in 1..=2 {
+                let end = k + skip;
+                if end >= out.slist.len() {
+                    break;
+                }
+                let notch_short = out.slist[k..end]
+                    .iter()
+                    .all(|s| (s.end_in_pad - s.start_in_pad).norm() < 2.0 * min_len);
+                if notch_short
+                    && let Some(m) = self.rejoin(&out.elist, out.slist[k - 1], out.slist[end])
+                {
+                    out.slist[k - 1] = m;
+                    out.slist.drain(k..=end);
+                    joined = true;
+                    break;
+                }
+            }
+            if !joined {
+                k += 1;
+            }
+        }
         let pose = frame.world_from_pad;
         for s in &out.slist {
             let d = s.end_in_pad - s.start_in_pad;
@@ -329,6 +453,45 @@ impl FeatureExtractor {
         }
     }
 
+    /// One segment from two collinear pieces (turning less than the merge angle, the
+    /// shorter within two split tolerances of the longer's line), refitted on the points
+    /// near the longer piece's line; `None` when they are not collinear.
+    fn rejoin(&self, e: &[EdgePoint], s0: Segment, s1: Segment) -> Option<Segment> {
+        let long = if (s0.end_in_pad - s0.start_in_pad).norm()
+            >= (s1.end_in_pad - s1.start_in_pad).norm()
+        {
+            s0
+        } else {
+            s1
+        };
+        let dir = (long.end_in_pad - long.start_in_pad).normalize();
+        let dist = |p: Point2<f64>| {
+            let w = p - long.start_in_pad;
+            (dir.x * w.y - dir.y * w.x).abs()
+        };
+        let tol = 2.0 * self.split_tolerance_m;
+        let off = [
+            s0.start_in_pad,
+            s0.end_in_pad,
+            s1.start_in_pad,
+            s1.end_in_pad,
+        ]
+        .into_iter()
+        .map(dist)
+        .fold(0.0f64, f64::max);
+        if turn(&s0, &s1).abs() >= self.merge_angle_rad || off >= tol {
+            return None;
+        }
+        self.fit_inliers(
+            e,
+            s0.first,
+            s1.last,
+            false,
+            false,
+            Some((long.start_in_pad, dir, tol)),
+        )
+    }
+
     /// Total-least-squares line through elist[a..=b] (dropping the shared split point at
     /// an end that meets another piece, where the coverage rounds the corner), oriented
     /// with the patch on its left.
@@ -340,6 +503,20 @@ impl FeatureExtractor {
         trim_start: bool,
         trim_end: bool,
     ) -> Option<Segment> {
+        self.fit_inliers(e, a, b, trim_start, trim_end, None)
+    }
+
+    /// As [`Self::fit`], using only the points within `inlier.2` of the line through
+    /// `inlier.0` along `inlier.1` when given (merging pieces across a notch).
+    fn fit_inliers(
+        &self,
+        e: &[EdgePoint],
+        a: usize,
+        b: usize,
+        trim_start: bool,
+        trim_end: bool,
+        inlier: Option<(Point2<f64>, Vector2<f64>, f64)>,
+    ) -> Option<Segment> {
         let mut lo = a;
         let mut hi = b;
         if trim_start && hi - lo + 1 > self.min_points + 1 {
@@ -348,18 +525,21 @@ impl FeatureExtractor {
         if trim_end && hi - lo + 1 > self.min_points + 1 {
             hi -= 1;
         }
-        let m = hi + 1 - lo;
+        let keep = |q: &EdgePoint| match inlier {
+            Some((p0, d0, tol)) => {
+                let w = q.point_in_pad - p0;
+                (d0.x * w.y - d0.y * w.x).abs() <= tol
+            }
+            None => true,
+        };
+        let used = || e[lo..=hi].iter().filter(|q| keep(q));
+        let m = used().count();
         if m < self.min_points {
             return None;
         }
-        let pts = &e[lo..=hi];
-        let mean = pts
-            .iter()
-            .map(|q| q.point_in_pad.coords)
-            .sum::<Vector2<f64>>()
-            / m as f64;
+        let mean = used().map(|q| q.point_in_pad.coords).sum::<Vector2<f64>>() / m as f64;
         let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-        for q in pts {
+        for q in used() {
             let d = q.point_in_pad.coords - mean;
             sxx += d.x * d.x;
             sxy += d.x * d.y;
@@ -368,20 +548,23 @@ impl FeatureExtractor {
         // Principal direction of the 2x2 scatter matrix.
         let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
         let mut dir = Vector2::new(theta.cos(), theta.sin());
-        let inward: Vector2<f64> = pts.iter().map(|q| q.normal_in_pad).sum();
+        let inward: Vector2<f64> = used().map(|q| q.normal_in_pad).sum();
         if Vector2::new(-dir.y, dir.x).dot(&inward) < 0.0 {
             dir = -dir;
         }
         let normal = Vector2::new(-dir.y, dir.x);
         let mut rss = 0.0;
         let (mut tmin, mut tmax) = (f64::MAX, f64::MIN);
-        for q in &e[a..=b] {
-            let d = q.point_in_pad.coords - mean;
-            let t = d.dot(&dir);
+        let extent: &mut dyn Iterator<Item = &EdgePoint> = match inlier {
+            Some(_) => &mut e[lo..=hi].iter().filter(|q| keep(q)),
+            None => &mut e[a..=b].iter(),
+        };
+        for q in extent {
+            let t = (q.point_in_pad.coords - mean).dot(&dir);
             tmin = tmin.min(t);
             tmax = tmax.max(t);
         }
-        for q in pts {
+        for q in used() {
             let d = (q.point_in_pad.coords - mean).dot(&normal);
             rss += d * d;
         }
