@@ -254,7 +254,7 @@ impl FeatureExtractor {
         }
         while let Some(i) = self.fill.pop() {
             let (r, c) = (i / cols, i % cols);
-            let mut visit = |j: usize, reached: &mut [bool], fill: &mut Vec<usize>| {
+            let visit = |j: usize, reached: &mut [bool], fill: &mut Vec<usize>| {
                 if !self.mask[j] && !reached[j] {
                     reached[j] = true;
                     fill.push(j);
