@@ -149,8 +149,9 @@ impl FeatureExtractor {
             }
         }
         let top = profile.iter().copied().fold(0.0f64, f64::max);
-        if top > 0.0 {
-            profile.iter_mut().for_each(|w| *w /= top);
+        // Stored as the flat-field gain 1 / profile (0 where the layer is not loaded).
+        for w in profile.iter_mut() {
+            *w = if *w > 0.0 && top > 0.0 { top / *w } else { 0.0 };
         }
         Self {
             profile,
@@ -191,13 +192,13 @@ impl FeatureExtractor {
         if frame.pressure_pa.len() != self.profile.len() {
             return;
         }
-        for ((f, &x), &w) in self
+        for ((f, &x), &inv) in self
             .flat
             .iter_mut()
             .zip(&frame.pressure_pa)
             .zip(&self.profile)
         {
-            *f = if w > 0.0 { x / w } else { 0.0 };
+            *f = x * inv;
         }
         let p = &self.flat;
         let peak = p.iter().copied().fold(0.0f64, f64::max);

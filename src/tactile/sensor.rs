@@ -14,7 +14,8 @@ use crate::model::{FINGER_COUNT, Model};
 use crate::planner::rng::SplitMix64;
 use crate::world::World;
 
-/// A normal deviate source: SplitMix64 through Box–Muller (both values used).
+/// A normal deviate source: SplitMix64 through Marsaglia's polar method (both values
+/// used; no trigonometry, which measured faster than Box–Muller here).
 #[derive(Debug, Clone)]
 pub struct Gaussian {
     rng: SplitMix64,
@@ -40,11 +41,16 @@ impl Gaussian {
         if let Some(z) = self.spare.take() {
             return z;
         }
-        // 1 − U lies in (0, 1], so the logarithm is finite.
-        let r = (-2.0 * (1.0 - self.rng.next_f64()).ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * self.rng.next_f64()).sin_cos();
-        self.spare = Some(r * s);
-        r * c
+        loop {
+            let x = 2.0 * self.rng.next_f64() - 1.0;
+            let y = 2.0 * self.rng.next_f64() - 1.0;
+            let s = x * x + y * y;
+            if s > 0.0 && s < 1.0 {
+                let f = (-2.0 * s.ln() / s).sqrt();
+                self.spare = Some(y * f);
+                return x * f;
+            }
+        }
     }
 }
 
