@@ -9,7 +9,10 @@ use std::time::{Duration, Instant};
 
 use criterion::Criterion;
 use grasplab::model::Model;
-use grasplab::tactile::{SensorNoise, TactileSensor, pad_pose};
+use grasplab::tactile::{
+    FeatureExtractor, PadRasterizer, PadSensorModel, SensorNoise, TactileFeatures, TactileFrame,
+    TactileSensor, pad_pose,
+};
 use grasplab::trial::{NoObserver, execute_grasp};
 use grasplab::world::World;
 use nalgebra::Point2;
@@ -114,6 +117,53 @@ fn main() {
         51,
         50,
     );
+    // Stage breakdown (three pads each): coverage + law, sensor model, features.
+    let t = model.hand.model.tactile;
+    let r_tip = model.hand.model.fingertip_radius_m;
+    let poses: Vec<_> = (0..3).map(|i| pad_pose(&world, i, r_tip)).collect();
+    let obj_pose = world.object_pose();
+    let mut raster = PadRasterizer::new(&t);
+    let mut frames: Vec<TactileFrame> = (0..3).map(|_| TactileFrame::zeros(&t)).collect();
+    let raster_us = median_us(
+        || {
+            for (f, &(pose, touching, force)) in frames.iter_mut().zip(&poses) {
+                raster.ideal_frame(
+                    &model.object.asset.polygon,
+                    &obj_pose,
+                    &pose,
+                    touching,
+                    force,
+                    f,
+                );
+            }
+        },
+        51,
+        200,
+    );
+    let mut pads: Vec<PadSensorModel> = (0..3)
+        .map(|i| PadSensorModel::new(&noisy_model.noise, t.rows, t.cols, i))
+        .collect();
+    let mut out = vec![0.0; t.rows * t.cols];
+    let model_us = median_us(
+        || {
+            for (p, f) in pads.iter_mut().zip(&frames) {
+                p.apply(&f.pressure_pa, &mut out);
+            }
+        },
+        51,
+        200,
+    );
+    let mut extractor = FeatureExtractor::new(&t);
+    let mut feats: Vec<TactileFeatures> = (0..3).map(|_| TactileFeatures::default()).collect();
+    let features_us = median_us(
+        || {
+            for (f, s) in frames.iter().zip(feats.iter_mut()) {
+                extractor.extract(f, s);
+            }
+        },
+        51,
+        200,
+    );
     let s = &ideal.features()[0];
     println!(
         "\nmedian per sample of all three fingertips (16x16 pads; f1 sees {} edge points, {} segments):",
@@ -127,4 +177,7 @@ fn main() {
             base_us / us
         );
     }
+    println!(
+        "  stages (3 pads): coverage + pressure law {raster_us:.2} µs, full sensor model {model_us:.2} µs, features {features_us:.2} µs; the rest is the contact readout and frame copies"
+    );
 }
