@@ -10,6 +10,32 @@ use grasplab::tactile::{
 use grasplab::trial::{Grasped, Phase, execute_grasp};
 use nalgebra::{Point2, Vector2};
 
+/// Counts allocations made by the current thread (for the no-allocation check).
+struct CountingAlloc;
+
+thread_local! {
+    static ALLOCS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator; the counter is a const-initialised
+// thread-local Cell, which does not allocate.
+unsafe impl std::alloc::GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        unsafe { std::alloc::System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAlloc = CountingAlloc;
+
+fn allocations() -> usize {
+    ALLOCS.with(|c| c.get())
+}
+
 /// One tactel of the default pad (10 mm / 16).
 const PITCH_M: f64 = 0.010 / 16.0;
 
@@ -705,4 +731,34 @@ fn a_noisy_untouched_pad_reads_noise_but_shows_no_features() {
             .iter()
             .all(|f| f.frame.touching && !f.features.slist.is_empty())
     );
+}
+
+#[test]
+fn sampling_does_not_allocate_once_warm() {
+    let mut model = box_scene(0.0, CORNERS, "");
+    model.hand.model.tactile.noise = SensorNoise {
+        gain_sigma: 0.05,
+        crosstalk: 0.02,
+        noise_sigma_pa: 2e3,
+        dead_fraction: 0.05,
+        saturation_pa: Some(300e3),
+        quantization_bits: Some(10),
+        full_scale_pa: 400e3,
+    };
+    let (g, _) = grasp(&model);
+    let mut sensor = TactileSensor::from_model(&model).unwrap();
+    // Warm-up: the feature lists reach their capacity.
+    for _ in 0..3 {
+        sensor.sample_now(&g.world);
+    }
+    // The counter sees this thread's allocations.
+    let probe = allocations();
+    drop(std::hint::black_box(vec![1u8; 100]));
+    assert!(allocations() > probe);
+    let before = allocations();
+    for _ in 0..20 {
+        sensor.sample_now(&g.world);
+    }
+    assert_eq!(allocations() - before, 0, "allocations while sampling");
+    assert!(sensor.features().iter().all(|f| !f.slist.is_empty()));
 }
