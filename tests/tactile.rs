@@ -610,13 +610,24 @@ fn synthetic_features(
     grasplab::tactile::TactileFrame,
     grasplab::tactile::TactileFeatures,
 ) {
-    use grasplab::tactile::{FeatureExtractor, PadRasterizer, TactileFeatures, TactileFrame};
     let model = box_scene(0.0, MID, "");
-    let t = model.hand.model.tactile;
+    synthetic_features_on(&model.object.asset.polygon, world_from_pad)
+}
+
+/// Frames of `polygon` (identity pose) seen by a default pad at `world_from_pad`, 2 N.
+fn synthetic_features_on(
+    polygon: &grasplab::geometry::Polygon,
+    world_from_pad: Pose2,
+) -> (
+    grasplab::tactile::TactileFrame,
+    grasplab::tactile::TactileFeatures,
+) {
+    use grasplab::tactile::{FeatureExtractor, PadRasterizer, TactileFeatures, TactileFrame};
+    let t = TactileModel::default();
     let mut raster = PadRasterizer::new(&t);
     let mut frame = TactileFrame::zeros(&t);
     raster.ideal_frame(
-        &model.object.asset.polygon,
+        polygon,
         &Pose2::identity(),
         &world_from_pad,
         true,
@@ -761,4 +772,52 @@ fn sampling_does_not_allocate_once_warm() {
     }
     assert_eq!(allocations() - before, 0, "allocations while sampling");
     assert!(sensor.features().iter().all(|f| !f.slist.is_empty()));
+}
+
+#[test]
+#[ignore = "known limitation: the angular contour order about the patch centroid breaks when the centroid lies in a concave notch (marching-squares chaining is the fix)"]
+fn a_concave_corner_shows_both_edges_meeting_at_the_vertex() {
+    // The L shape's inner vertex (0, 0): edges (25, 0) -> (0, 0) (direction −x) and
+    // (0, 0) -> (0, 25) (direction +y); the pad looks at it from the notch, tilted.
+    let l = grasplab::model::ObjectAsset::load(&common::root().join("assets/objects/l_shape.toml"))
+        .unwrap();
+    let mut worst = 0.0f64;
+    for tilt_deg in [-30.0f64, -10.0, 0.0, 15.0, 30.0] {
+        for (du, dv) in [(2.0, 2.0), (2.5, 1.5), (1.5, 3.0)] {
+            // v axis points from the notch into the object (towards −x, −y).
+            let angle = (-135f64 - 90.0 + tilt_deg).to_radians(); // u = v − 90°
+            let origin = Vector2::new(du * 1e-3, dv * 1e-3);
+            let (_, s) = synthetic_features_on(&l.polygon, Pose2::new(origin, angle));
+            assert_eq!(
+                s.slist.len(),
+                2,
+                "tilt {tilt_deg}, ({du}, {dv}): {:?}",
+                s.plist
+            );
+            assert_eq!(s.corners_in_world.len(), 1);
+            worst = worst.max(s.corners_in_world[0].coords.norm());
+            // Both edges, oriented with the object on their left. Their order in the
+            // contour may be reversed here: the patch centroid lies in the notch, so the
+            // angular contour order (exact for convex patches) is not guaranteed.
+            let deg: Vec<f64> = s
+                .plist
+                .iter()
+                .map(|p| p.angle_in_world_rad.to_degrees())
+                .collect();
+            let near = |target: f64| {
+                s.plist
+                    .iter()
+                    .filter(|p| angle_diff(p.angle_in_world_rad, target) < 5f64.to_radians())
+                    .count()
+            };
+            assert_eq!(
+                near(std::f64::consts::PI),
+                1,
+                "tilt {tilt_deg} ({du}, {dv}): {deg:?}"
+            );
+            assert_eq!(near(std::f64::consts::FRAC_PI_2), 1, "{deg:?}");
+        }
+    }
+    eprintln!("concave corners: worst error {:.4} mm", worst * 1e3);
+    assert!(worst < PITCH_M);
 }
