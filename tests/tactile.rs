@@ -775,7 +775,7 @@ fn sampling_does_not_allocate_once_warm() {
 }
 
 #[test]
-#[ignore = "known limitation: the angular contour order about the patch centroid breaks when the centroid lies in a concave notch (marching-squares chaining is the fix)"]
+
 fn a_concave_corner_shows_both_edges_meeting_at_the_vertex() {
     // The L shape's inner vertex (0, 0): edges (25, 0) -> (0, 0) (direction −x) and
     // (0, 0) -> (0, 25) (direction +y); the pad looks at it from the notch, tilted.
@@ -796,26 +796,22 @@ fn a_concave_corner_shows_both_edges_meeting_at_the_vertex() {
             );
             assert_eq!(s.corners_in_world.len(), 1);
             worst = worst.max(s.corners_in_world[0].coords.norm());
-            // Both edges, oriented with the object on their left. Their order in the
-            // contour may be reversed here: the patch centroid lies in the notch, so the
-            // angular contour order (exact for convex patches) is not guaranteed.
+            // Both edges in contour order (CCW round the object: −x, then +y), oriented
+            // with the object on their left.
             let deg: Vec<f64> = s
                 .plist
                 .iter()
                 .map(|p| p.angle_in_world_rad.to_degrees())
                 .collect();
-            let near = |target: f64| {
-                s.plist
-                    .iter()
-                    .filter(|p| angle_diff(p.angle_in_world_rad, target) < 5f64.to_radians())
-                    .count()
-            };
-            assert_eq!(
-                near(std::f64::consts::PI),
-                1,
+            assert!(
+                angle_diff(s.plist[0].angle_in_world_rad, std::f64::consts::PI) < 5f64.to_radians(),
                 "tilt {tilt_deg} ({du}, {dv}): {deg:?}"
             );
-            assert_eq!(near(std::f64::consts::FRAC_PI_2), 1, "{deg:?}");
+            assert!(
+                angle_diff(s.plist[1].angle_in_world_rad, std::f64::consts::FRAC_PI_2)
+                    < 5f64.to_radians(),
+                "{deg:?}"
+            );
         }
     }
     eprintln!("concave corners: worst error {:.4} mm", worst * 1e3);

@@ -10,8 +10,9 @@
 //! 2. `elist`: sub-tactel edge points where the threshold is crossed between 4-neighbours
 //!    (linear interpolation between tactel centres, as vision's sub-pixel edges), each with
 //!    the unit normal pointing into the patch. The pad border is not an edge.
-//! 3. The points are ordered along the contour by angle about the patch centroid (the
-//!    patch of a convex object is star-shaped about it), starting after the largest gap.
+//! 3. The points are chained along the contour by marching squares (crossings on the
+//!    sides of each 2x2 cell of tactel centres linked in pairs), each chain oriented with
+//!    the patch on its left.
 //! 4. `slist`: recursive splitting at the point farthest from the chord (tolerance half a
 //!    tactel), then a total-least-squares line per piece, oriented with the patch on its
 //!    left (counter-clockwise round the object, like polygon edges).
@@ -129,7 +130,11 @@ pub struct FeatureExtractor {
     mask: Vec<bool>,
     reached: Vec<bool>,
     fill: Vec<usize>,
-    order: Vec<(f64, usize)>,
+    h_idx: Vec<usize>,
+    v_idx: Vec<usize>,
+    links: Vec<[usize; 2]>,
+    visited: Vec<bool>,
+    chains: Vec<(usize, usize)>,
     points: Vec<EdgePoint>,
     stack: Vec<(usize, usize)>,
     breaks: Vec<usize>,
@@ -171,7 +176,11 @@ impl FeatureExtractor {
             pitch_v: model.pitch_v_m(),
             half_w: 0.5 * model.width_m,
             half_h: 0.5 * model.height_m,
-            order: Vec::with_capacity(2 * n),
+            h_idx: vec![NONE; n],
+            v_idx: vec![NONE; n],
+            links: Vec::with_capacity(2 * n),
+            visited: Vec::with_capacity(2 * n),
+            chains: Vec::with_capacity(16),
             points: Vec::with_capacity(2 * n),
             stack: Vec::with_capacity(64),
             breaks: Vec::with_capacity(64),
@@ -277,8 +286,11 @@ impl FeatureExtractor {
         for (m, &reached) in self.mask.iter_mut().zip(&self.reached) {
             *m = *m || !reached;
         }
-        // Edge points and the patch centroid.
+        // Edge points and the patch centroid; each crossing remembers its grid side
+        // (horizontal: between (r, c) and (r, c + 1); vertical: (r, c) and (r + 1, c)).
         self.points.clear();
+        self.h_idx.iter_mut().for_each(|x| *x = NONE);
+        self.v_idx.iter_mut().for_each(|x| *x = NONE);
         let mut centroid = Vector2::zeros();
         let mut count = 0.0;
         for r in 0..rows {
@@ -291,7 +303,7 @@ impl FeatureExtractor {
                     count += 1.0;
                 }
                 let points = &mut self.points;
-                let mut cross = |b: f64, mb: bool, cb: Point2<f64>| {
+                let mut cross = |b: f64, mb: bool, cb: Point2<f64>| -> usize {
                     if ma != mb {
                         // Interpolate where the readings agree with the mask; a flipped
                         // tactel puts the crossing half-way.
@@ -306,46 +318,105 @@ impl FeatureExtractor {
                             point_in_pad: ca + d * f,
                             normal_in_pad: n.normalize(),
                         });
+                        points.len() - 1
+                    } else {
+                        NONE
                     }
                 };
                 if c + 1 < cols {
-                    cross(p[i + 1], self.mask[i + 1], ca + Vector2::new(pu, 0.0));
+                    self.h_idx[i] = cross(p[i + 1], self.mask[i + 1], ca + Vector2::new(pu, 0.0));
                 }
                 if r + 1 < rows {
-                    cross(p[i + cols], self.mask[i + cols], ca + Vector2::new(0.0, pv));
+                    self.v_idx[i] =
+                        cross(p[i + cols], self.mask[i + cols], ca + Vector2::new(0.0, pv));
                 }
             }
         }
         if self.points.len() < self.min_points || count == 0.0 {
             return;
         }
-        let centroid = Point2::from(centroid / count);
-        // Contour order by angle about the centroid, starting after the largest gap.
-        self.order.clear();
-        for (i, e) in self.points.iter().enumerate() {
-            let d = e.point_in_pad - centroid;
-            self.order.push((d.y.atan2(d.x), i));
-        }
-        self.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        let n = self.order.len();
-        let mut start = 0;
-        let mut gap = self.order[0].0 + std::f64::consts::TAU - self.order[n - 1].0;
-        for k in 1..n {
-            let g = self.order[k].0 - self.order[k - 1].0;
-            if g > gap {
-                gap = g;
-                start = k;
+        let _ = centroid;
+        // Contour chains by marching squares: in each 2x2 cell of tactel centres the
+        // crossings on its sides are linked in pairs (saddles split off the loaded corner
+        // (r, c) or its opposite, by the mask), so a chain follows the boundary exactly.
+        self.links.clear();
+        self.links.resize(self.points.len(), [NONE; 2]);
+        let link = |links: &mut Vec<[usize; 2]>, a: usize, b: usize| {
+            for (x, y) in [(a, b), (b, a)] {
+                let l = &mut links[x];
+                if l[0] == NONE {
+                    l[0] = y;
+                } else {
+                    l[1] = y;
+                }
+            }
+        };
+        for r in 0..rows.saturating_sub(1) {
+            for c in 0..cols.saturating_sub(1) {
+                let i = r * cols + c;
+                let bottom = self.h_idx[i];
+                let top = self.h_idx[i + cols];
+                let left = self.v_idx[i];
+                let right = self.v_idx[i + 1];
+                let sides = [bottom, right, top, left];
+                let k = sides.iter().filter(|&&x| x != NONE).count();
+                if k == 2 {
+                    let mut it = sides.iter().copied().filter(|&x| x != NONE);
+                    let (a, b) = (it.next().expect("two"), it.next().expect("two"));
+                    link(&mut self.links, a, b);
+                } else if k == 4 {
+                    if self.mask[i] {
+                        link(&mut self.links, bottom, left);
+                        link(&mut self.links, top, right);
+                    } else {
+                        link(&mut self.links, bottom, right);
+                        link(&mut self.links, top, left);
+                    }
+                }
             }
         }
-        for k in 0..n {
-            out.elist.push(self.points[self.order[(start + k) % n].1]);
+        // Walk the chains: open ones from their ends first, then closed loops.
+        self.visited.clear();
+        self.visited.resize(self.points.len(), false);
+        self.chains.clear();
+        for pass in 0..2 {
+            for s0 in 0..self.points.len() {
+                let is_end = self.links[s0][1] == NONE;
+                if self.visited[s0] || (pass == 0 && !is_end) {
+                    continue;
+                }
+                let first = out.elist.len();
+                let (mut prev, mut cur) = (NONE, s0);
+                while cur != NONE && !self.visited[cur] {
+                    self.visited[cur] = true;
+                    out.elist.push(self.points[cur]);
+                    let [a, b] = self.links[cur];
+                    let next = if a != prev { a } else { b };
+                    prev = cur;
+                    cur = if next == prev { NONE } else { next };
+                }
+                let last = out.elist.len() - 1;
+                // Orient the chain with the patch on its left (CCW round the object).
+                let mut side = 0.0;
+                for k in first..last {
+                    let d = out.elist[k + 1].point_in_pad - out.elist[k].point_in_pad;
+                    let n = out.elist[k].normal_in_pad + out.elist[k + 1].normal_in_pad;
+                    side += d.x * n.y - d.y * n.x;
+                }
+                if side < 0.0 {
+                    out.elist[first..=last].reverse();
+                }
+                self.chains.push((first, last));
+            }
         }
-        // Recursive split (explicit stack); `breaks` collects split indices.
+        // Recursive split of each chain (explicit stack); `breaks` collects split indices.
         self.breaks.clear();
-        self.breaks.push(0);
-        self.breaks.push(n - 1);
         self.stack.clear();
-        self.stack.push((0, n - 1));
+        for &(a, b) in &self.chains {
+            self.breaks.push(a);
+            self.breaks.push(b);
+            self.stack.push((a, b));
+        }
         while let Some((a, b)) = self.stack.pop() {
             if b <= a + 1 {
                 continue;
@@ -426,6 +497,24 @@ impl FeatureExtractor {
                 k += 1;
             }
         }
+        // A piece shorter than three tactels between two longer ones of the same chain is
+        // the coverage rounding a corner (a bevel across the corner tactel): drop it so the
+        // corner is the neighbours' intersection.
+        let bevel = 3.0 * self.pitch_u.max(self.pitch_v);
+        let len = |s: &Segment| (s.end_in_pad - s.start_in_pad).norm();
+        let mut k = 1;
+        while k + 1 < out.slist.len() {
+            let (a, m, b) = (out.slist[k - 1], out.slist[k], out.slist[k + 1]);
+            let same_chain = self
+                .chains
+                .iter()
+                .any(|&(x, y)| x <= a.first && b.last <= y);
+            if same_chain && len(&m) < bevel && len(&a) > len(&m) && len(&b) > len(&m) {
+                out.slist.remove(k);
+            } else {
+                k += 1;
+            }
+        }
         let pose = frame.world_from_pad;
         for s in &out.slist {
             let d = s.end_in_pad - s.start_in_pad;
@@ -441,6 +530,13 @@ impl FeatureExtractor {
         }
         for w in out.slist.windows(2) {
             let (s0, s1) = (w[0], w[1]);
+            let same_chain = self
+                .chains
+                .iter()
+                .any(|&(a, b)| a <= s0.first && s1.last <= b);
+            if !same_chain {
+                continue;
+            }
             if turn(&s0, &s1).abs() < self.min_corner_angle_rad {
                 continue;
             }
@@ -578,6 +674,8 @@ impl FeatureExtractor {
         })
     }
 }
+
+const NONE: usize = usize::MAX;
 
 fn turn(s0: &Segment, s1: &Segment) -> f64 {
     let d0 = s0.end_in_pad - s0.start_in_pad;
