@@ -286,21 +286,19 @@ impl FeatureExtractor {
         for (m, &reached) in self.mask.iter_mut().zip(&self.reached) {
             *m = *m || !reached;
         }
-        // Edge points and the patch centroid; each crossing remembers its grid side
+        // Edge points and the loaded-tactel count; each crossing remembers its grid side
         // (horizontal: between (r, c) and (r, c + 1); vertical: (r, c) and (r + 1, c)).
         self.points.clear();
         self.h_idx.iter_mut().for_each(|x| *x = NONE);
         self.v_idx.iter_mut().for_each(|x| *x = NONE);
-        let mut centroid = Vector2::zeros();
-        let mut count = 0.0;
+        let mut count = 0usize;
         for r in 0..rows {
             for c in 0..cols {
                 let i = r * cols + c;
                 let (a, ma) = (p[i], self.mask[i]);
                 let ca = self.centre(r, c);
                 if ma {
-                    centroid += ca.coords;
-                    count += 1.0;
+                    count += 1;
                 }
                 let points = &mut self.points;
                 let mut cross = |b: f64, mb: bool, cb: Point2<f64>| -> usize {
@@ -332,10 +330,9 @@ impl FeatureExtractor {
                 }
             }
         }
-        if self.points.len() < self.min_points || count == 0.0 {
+        if self.points.len() < self.min_points || count == 0 {
             return;
         }
-        let _ = centroid;
         // Contour chains by marching squares: in each 2x2 cell of tactel centres the
         // crossings on its sides are linked in pairs (saddles split off the loaded corner
         // (r, c) or its opposite, by the mask), so a chain follows the boundary exactly.
