@@ -147,7 +147,7 @@ fn main() {
     let model_us = median_us(
         || {
             for (p, f) in pads.iter_mut().zip(&frames) {
-                p.apply(&f.pressure_pa, &mut out);
+                p.apply(&f.pressure_pa, &mut out).unwrap();
             }
         },
         51,

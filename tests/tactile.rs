@@ -292,7 +292,7 @@ fn gaussian_noise_has_its_mean_and_sigma() {
     let mut out = vec![0.0; 256];
     let (mut s1, mut s2, mut n) = (0.0, 0.0, 0.0);
     for _ in 0..400 {
-        m.apply(&ideal, &mut out);
+        m.apply(&ideal, &mut out).unwrap();
         for &y in &out {
             let e = y - 50e3;
             s1 += e;
@@ -321,8 +321,8 @@ fn gain_spread_has_its_sigma_and_is_fixed_per_sensor() {
         let ideal = vec![10e3; 256];
         let mut a = vec![0.0; 256];
         let mut b = vec![0.0; 256];
-        m.apply(&ideal, &mut a);
-        m.apply(&ideal, &mut b);
+        m.apply(&ideal, &mut a).unwrap();
+        m.apply(&ideal, &mut b).unwrap();
         assert_eq!(a, b, "the gain map is fixed, no per-frame noise");
         for &y in &a {
             let g = y / 10e3 - 1.0;
@@ -352,7 +352,7 @@ fn dead_tactels_have_their_fraction_and_always_read_zero() {
         let ideal = vec![30e3; 256];
         let mut out = vec![0.0; 256];
         for _ in 0..5 {
-            m.apply(&ideal, &mut out);
+            m.apply(&ideal, &mut out).unwrap();
             for (i, &y) in out.iter().enumerate() {
                 assert_eq!(y == 0.0, m.dead()[i]);
             }
@@ -382,7 +382,7 @@ fn quantization_gives_two_to_the_n_levels() {
         let mut levels = std::collections::BTreeSet::new();
         let step = fs / ((1u64 << bits) - 1) as f64;
         for _ in 0..50 {
-            m.apply(&ideal, &mut out);
+            m.apply(&ideal, &mut out).unwrap();
             for &y in &out {
                 let k = y / step;
                 assert!((k - k.round()).abs() < 1e-9, "{y} is not a level");
@@ -408,7 +408,7 @@ fn saturation_clips_at_the_saturation_pressure() {
     let mut out = vec![0.0; 256];
     let mut clipped = 0;
     for _ in 0..100 {
-        m.apply(&ideal, &mut out);
+        m.apply(&ideal, &mut out).unwrap();
         for (&y, &x) in out.iter().zip(&ideal) {
             assert!(y <= sat);
             if x > sat + 5e3 {
@@ -439,7 +439,7 @@ fn crosstalk_leaks_its_fraction_into_the_four_neighbours() {
     let mut ideal = vec![0.0; 256];
     ideal[5 * 16 + 7] = 100e3;
     let mut out = vec![0.0; 256];
-    m.apply(&ideal, &mut out);
+    m.apply(&ideal, &mut out).unwrap();
     for (i, &y) in out.iter().enumerate() {
         let (r, k) = (i / 16, i % 16);
         let manhattan = (r as i64 - 5).abs() + (k as i64 - 7).abs();
@@ -469,7 +469,7 @@ fn the_sensor_model_is_deterministic_for_a_seed() {
         let mut out = vec![0.0; 256];
         let mut all = Vec::new();
         for _ in 0..3 {
-            m.apply(&ideal, &mut out);
+            m.apply(&ideal, &mut out).unwrap();
             all.extend_from_slice(&out);
         }
         all
@@ -816,4 +816,12 @@ fn a_concave_corner_shows_both_edges_meeting_at_the_vertex() {
     }
     eprintln!("concave corners: worst error {:.4} mm", worst * 1e3);
     assert!(worst < PITCH_M);
+}
+
+#[test]
+fn the_sensor_model_rejects_wrong_frame_sizes() {
+    let mut m = pad(full_scale(), 1);
+    let mut out = vec![0.0; 256];
+    assert!(m.apply(&[0.0; 255], &mut out).is_err());
+    assert!(m.apply(&[0.0; 256], &mut out[..10]).is_err());
 }

@@ -27,4 +27,16 @@ pub enum TactileError {
     /// A programmatically built model is out of range.
     #[error("invalid tactile model: {0}")]
     InvalidModel(String),
+    /// A frame buffer does not have the pad's rows x cols values.
+    #[error(
+        "frame size mismatch: the pad has {expected} tactels, ideal frame {ideal}, output {out}"
+    )]
+    SizeMismatch {
+        /// rows x cols of the pad.
+        expected: usize,
+        /// Length of the ideal frame given.
+        ideal: usize,
+        /// Length of the output buffer given.
+        out: usize,
+    },
 }

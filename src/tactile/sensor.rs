@@ -99,10 +99,19 @@ impl PadSensorModel {
     }
 
     /// Applies the sensor model to `ideal_pa`, writing the reading into `out_pa`
-    /// (both `rows * cols` long). Draws fresh read noise each call.
-    pub fn apply(&mut self, ideal_pa: &[f64], out_pa: &mut [f64]) {
+    /// (both `rows * cols` long, else [`TactileError::SizeMismatch`]). Draws fresh read
+    /// noise each call.
+    pub fn apply(&mut self, ideal_pa: &[f64], out_pa: &mut [f64]) -> Result<(), TactileError> {
         let nz = self.noise;
         let (rows, cols) = (self.rows, self.cols);
+        let n = rows * cols;
+        if ideal_pa.len() != n || out_pa.len() != n {
+            return Err(TactileError::SizeMismatch {
+                expected: n,
+                ideal: ideal_pa.len(),
+                out: out_pa.len(),
+            });
+        }
         for ((s, &x), &g) in self.scratch.iter_mut().zip(ideal_pa).zip(&self.gain) {
             *s = x * g;
         }
@@ -147,6 +156,7 @@ impl PadSensorModel {
                 *y = (y.min(fs) / fs * l).round() * fs / l;
             }
         }
+        Ok(())
     }
 }
 
@@ -261,7 +271,9 @@ impl TactileSensor {
             self.ideal[i].time_s = world.time_s;
             self.held[i].copy_from(&self.ideal[i]);
             if !self.model.noise.is_ideal() {
-                self.pads[i].apply(&self.ideal[i].pressure_pa, &mut self.held[i].pressure_pa);
+                // Sizes match by construction (every frame and pad has the model's size).
+                let _ =
+                    self.pads[i].apply(&self.ideal[i].pressure_pa, &mut self.held[i].pressure_pa);
             }
             self.extractor.extract(&self.held[i], &mut self.features[i]);
         }
