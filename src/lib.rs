@@ -15,6 +15,7 @@ pub mod planner;
 pub mod record;
 pub mod report;
 pub mod rng;
+pub mod tactile;
 pub mod trial;
 pub mod vision;
 pub mod world;
