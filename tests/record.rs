@@ -105,6 +105,18 @@ fn default_scene_recording_has_every_stage_and_spans_the_trial() {
             contents.rows.keys().collect::<Vec<_>>()
         );
     }
+    // Tactile pads sample at their frame rate (10 Hz): one image per finger per sample.
+    let tactile_min = (hold.sim_time_s * 10.0).floor() as usize;
+    for f in ["f1", "f2", "f3"] {
+        for what in ["frame", "peak_pa", "force_n"] {
+            let path = format!("tactile/{f}/{what}");
+            let n = contents.rows.get(&path).copied().unwrap_or(0);
+            assert!(
+                n >= tactile_min,
+                "{path}: {n} rows, expected at least {tactile_min}"
+            );
+        }
+    }
     // Drift is logged from the lift on: the hold test is most of the default trial.
     for path in ["trial/drift_mm", "trial/drift_deg"] {
         let n = contents.rows.get(path).copied().unwrap_or(0);

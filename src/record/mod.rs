@@ -143,6 +143,11 @@ struct StepColumns {
     drift_step: Vec<i64>,
     drift_mm: Vec<f64>,
     drift_deg: Vec<f64>,
+    /// Tactile samples (the pads' own 10 Hz clock): peak pressure and total force.
+    tactile_time_s: Vec<f64>,
+    tactile_step: Vec<i64>,
+    tactile_peak_pa: [Vec<f64>; FINGER_COUNT],
+    tactile_force_n: [Vec<f64>; FINGER_COUNT],
 }
 
 /// Logs a trial into a rerun recording stream.
@@ -158,6 +163,10 @@ pub struct RerunRecorder {
     stats: RecordStats,
     first_error: Option<rerun::RecordingStreamError>,
     columns: StepColumns,
+    /// The fingertip pads, sampled at their own frame rate and logged as images.
+    tactile: Option<crate::tactile::TactileSensor>,
+    /// Scratch for one tactile image (grey levels), reused.
+    tactile_pixels: Vec<u8>,
 }
 
 /// World point (metres, y up) to the viewer's 2D space (metres, y down).
@@ -236,6 +245,10 @@ impl RerunRecorder {
             stats: RecordStats::default(),
             first_error: None,
             columns: StepColumns::default(),
+            // A hand whose tactile model is invalid records without pads (the model
+            // validates it when loading, so this is not expected).
+            tactile: crate::tactile::TactileSensor::from_model(model).ok(),
+            tactile_pixels: Vec::new(),
         };
         r.log_styles()?;
         Ok(r)
@@ -279,6 +292,43 @@ impl RerunRecorder {
         {
             self.first_error = Some(e);
         }
+    }
+
+    /// Logs each pad's frame as a grey image (full scale = the frame's peak pressure, so
+    /// the pattern shows at any squeeze) with the peak and total force as scalars. Pads
+    /// sample at 10 Hz, so this runs about 74 times in a default trial.
+    fn log_tactile(
+        &mut self,
+        sensor: &crate::tactile::TactileSensor,
+        world: &World,
+    ) -> Result<(), rerun::RecordingStreamError> {
+        self.set_time(world.time_s, world.steps);
+        for (i, frame) in sensor.frames().iter().enumerate() {
+            let peak = frame.pressure_pa.iter().cloned().fold(0.0, f64::max);
+            self.tactile_pixels.clear();
+            self.tactile_pixels
+                .extend(frame.pressure_pa.iter().map(|&p| {
+                    if peak > 0.0 {
+                        (p / peak * 255.0).round().clamp(0.0, 255.0) as u8
+                    } else {
+                        0
+                    }
+                }));
+            self.rec.log(
+                format!("tactile/{}/frame", FINGER_PATHS[i]),
+                &rerun::Image::from_l8(
+                    self.tactile_pixels.clone(),
+                    [frame.cols as u32, frame.rows as u32],
+                ),
+            )?;
+            let total: f64 = frame.pressure_pa.iter().sum::<f64>() * frame.tactel_area_m2;
+            // Scalars go out as columns with the other buffered rows (cheaper than a log each).
+            self.columns.tactile_peak_pa[i].push(peak);
+            self.columns.tactile_force_n[i].push(total);
+        }
+        self.columns.tactile_time_s.push(world.time_s);
+        self.columns.tactile_step.push(world.steps as i64);
+        Ok(())
     }
 
     fn set_time(&self, t_s: f64, step: u64) {
@@ -389,10 +439,35 @@ impl RerunRecorder {
     /// Sends the buffered step columns, one chunk per entity, and clears them.
     fn send_step_columns(&mut self) -> rerun::RecordingStreamResult<()> {
         let c = std::mem::take(&mut self.columns);
+        let rec = &self.rec;
+        if !c.tactile_time_s.is_empty() {
+            let times = || {
+                [
+                    rerun::TimeColumn::new_duration_secs(
+                        "sim_time",
+                        c.tactile_time_s.iter().copied(),
+                    ),
+                    rerun::TimeColumn::new_sequence("step", c.tactile_step.iter().copied()),
+                ]
+            };
+            for (i, name) in FINGER_PATHS.iter().enumerate() {
+                rec.send_columns(
+                    format!("tactile/{name}/peak_pa"),
+                    times(),
+                    rerun::Scalars::new(c.tactile_peak_pa[i].iter().copied())
+                        .columns_of_unit_batches()?,
+                )?;
+                rec.send_columns(
+                    format!("tactile/{name}/force_n"),
+                    times(),
+                    rerun::Scalars::new(c.tactile_force_n[i].iter().copied())
+                        .columns_of_unit_batches()?,
+                )?;
+            }
+        }
         if c.time_s.is_empty() {
             return Ok(());
         }
-        let rec = &self.rec;
         let rows = c.time_s.len();
         let times = || {
             [
@@ -696,6 +771,13 @@ impl TrialObserver for RerunRecorder {
             self.lift_reference = Some(object_in_palm(world));
         }
         self.last_phase = Some(phase);
+        if let Some(mut sensor) = self.tactile.take() {
+            if sensor.update(world) {
+                let r = self.log_tactile(&sensor, world);
+                self.keep(r);
+            }
+            self.tactile = Some(sensor);
+        }
         if !changed && !world.steps.is_multiple_of(self.every) {
             return;
         }
