@@ -148,6 +148,9 @@ struct StepColumns {
     tactile_step: Vec<i64>,
     tactile_peak_pa: [Vec<f64>; FINGER_COUNT],
     tactile_force_n: [Vec<f64>; FINGER_COUNT],
+    /// Tactile images (grey levels, row-major) per finger, one per sample.
+    tactile_frames: [Vec<Vec<u8>>; FINGER_COUNT],
+    tactile_size: [u32; 2],
 }
 
 /// Logs a trial into a rerun recording stream.
@@ -302,7 +305,6 @@ impl RerunRecorder {
         sensor: &crate::tactile::TactileSensor,
         world: &World,
     ) -> Result<(), rerun::RecordingStreamError> {
-        self.set_time(world.time_s, world.steps);
         for (i, frame) in sensor.frames().iter().enumerate() {
             let peak = frame.pressure_pa.iter().cloned().fold(0.0, f64::max);
             self.tactile_pixels.clear();
@@ -314,13 +316,10 @@ impl RerunRecorder {
                         0
                     }
                 }));
-            self.rec.log(
-                format!("tactile/{}/frame", FINGER_PATHS[i]),
-                &rerun::Image::from_l8(
-                    self.tactile_pixels.clone(),
-                    [frame.cols as u32, frame.rows as u32],
-                ),
-            )?;
+            // Images, too, go out as one column per finger at the end (a log per image
+            // cost about 50 µs, 15 % of a default trial).
+            self.columns.tactile_frames[i].push(self.tactile_pixels.clone());
+            self.columns.tactile_size = [frame.cols as u32, frame.rows as u32];
             let total: f64 = frame.pressure_pa.iter().sum::<f64>() * frame.tactel_area_m2;
             // Scalars go out as columns with the other buffered rows (cheaper than a log each).
             self.columns.tactile_peak_pa[i].push(peak);
@@ -450,7 +449,21 @@ impl RerunRecorder {
                     rerun::TimeColumn::new_sequence("step", c.tactile_step.iter().copied()),
                 ]
             };
+            let format = rerun::components::ImageFormat::from_color_model(
+                c.tactile_size,
+                rerun::datatypes::ColorModel::L,
+                rerun::datatypes::ChannelDatatype::U8,
+            );
             for (i, name) in FINGER_PATHS.iter().enumerate() {
+                let n = c.tactile_frames[i].len();
+                rec.send_columns(
+                    format!("tactile/{name}/frame"),
+                    times(),
+                    rerun::Image::update_fields()
+                        .with_many_buffer(c.tactile_frames[i].iter().cloned())
+                        .with_many_format(std::iter::repeat_n(format, n))
+                        .columns_of_unit_batches()?,
+                )?;
                 rec.send_columns(
                     format!("tactile/{name}/peak_pa"),
                     times(),
