@@ -387,8 +387,7 @@ impl Matcher {
         let mut best = self.eval(reference, window, centre.0, centre.1);
         let mut step = (p + 2) / 2;
         loop {
-            let mut next = centre;
-            for (ox, oy) in [
+            const RING: [(i32, i32); 8] = [
                 (-1, -1),
                 (0, -1),
                 (1, -1),
@@ -397,18 +396,8 @@ impl Matcher {
                 (-1, 1),
                 (0, 1),
                 (1, 1),
-            ] {
-                let (x, y) = (centre.0 + ox * step, centre.1 + oy * step);
-                if x.abs() > p || y.abs() > p {
-                    continue;
-                }
-                let c = self.eval(reference, window, x, y);
-                if c < best {
-                    best = c;
-                    next = (x, y);
-                }
-            }
-            centre = next;
+            ];
+            centre = self.probe(reference, window, centre, &RING, step, &mut best);
             if step == 1 {
                 break;
             }
@@ -438,39 +427,16 @@ impl Matcher {
         const SMALL: [(i32, i32); 4] = [(0, -1), (-1, 0), (1, 0), (0, 1)];
         self.check(reference, window)?;
         self.begin_sparse(reference);
-        let p = self.params.search_range_px as i32;
         let mut centre = (0i32, 0i32);
         let mut best = self.eval(reference, window, 0, 0);
         loop {
-            let mut next = centre;
-            for (ox, oy) in LARGE {
-                let (x, y) = (centre.0 + ox, centre.1 + oy);
-                if x.abs() > p || y.abs() > p {
-                    continue;
-                }
-                let c = self.eval(reference, window, x, y);
-                if c < best {
-                    best = c;
-                    next = (x, y);
-                }
-            }
+            let next = self.probe(reference, window, centre, &LARGE, 1, &mut best);
             if next == centre {
                 break;
             }
             centre = next;
         }
-        let mut next = centre;
-        for (ox, oy) in SMALL {
-            let (x, y) = (centre.0 + ox, centre.1 + oy);
-            if x.abs() > p || y.abs() > p {
-                continue;
-            }
-            let c = self.eval(reference, window, x, y);
-            if c < best {
-                best = c;
-                next = (x, y);
-            }
-        }
+        let next = self.probe(reference, window, centre, &SMALL, 1, &mut best);
         Ok(self.analyse(SearchMethod::Diamond, next, reference, window))
     }
 
@@ -483,6 +449,33 @@ impl Matcher {
     }
 
     /// Memoised SAD at motion (dx, dy), which must lie inside the window.
+    /// Evaluates `pattern` (scaled by `step`) around `centre` inside the search range;
+    /// returns the best candidate (or `centre`) and lowers `best` to its cost.
+    fn probe(
+        &mut self,
+        reference: &GrayView,
+        window: &GrayView,
+        centre: (i32, i32),
+        pattern: &[(i32, i32)],
+        step: i32,
+        best: &mut u32,
+    ) -> (i32, i32) {
+        let p = self.params.search_range_px as i32;
+        let mut next = centre;
+        for &(ox, oy) in pattern {
+            let (x, y) = (centre.0 + ox * step, centre.1 + oy * step);
+            if x.abs() > p || y.abs() > p {
+                continue;
+            }
+            let c = self.eval(reference, window, x, y);
+            if c < *best {
+                *best = c;
+                next = (x, y);
+            }
+        }
+        next
+    }
+
     fn eval(&mut self, reference: &GrayView, window: &GrayView, dx: i32, dy: i32) -> u32 {
         let p = self.params.search_range_px as i32;
         let shifts = self.params.shifts();
