@@ -119,16 +119,17 @@ pub fn trial_summary(r: &TrialResult) -> String {
         }
     }
     if !h.contact_force_n.is_empty() {
-        let f: Vec<String> = h
-            .contact_force_n
-            .iter()
-            .map(|f| format!("{f:.2}"))
-            .collect();
+        let list = |v: &[f64]| {
+            v.iter()
+                .map(|f| format!("{f:.2}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         let _ = writeln!(
             s,
-            "  contact forces at lift [N]: {}   (commanded {:?})",
-            f.join(", "),
-            h.squeeze_force_n
+            "  contact forces at lift [N]: {}   (commanded {})",
+            list(&h.contact_force_n),
+            list(&h.squeeze_force_n)
         );
     }
     let _ = writeln!(
