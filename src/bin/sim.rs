@@ -33,6 +33,15 @@ struct Args {
     /// Override the scene's seed.
     #[arg(long)]
     seed: Option<u64>,
+    /// Run a batch of N trials (seeds seed, seed+1, ...) in parallel over the cores;
+    /// writes results.json and trials.csv and prints the success rate with its 95 %
+    /// interval. Batches write no recording.
+    #[arg(long, value_name = "N", default_value_t = 1,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    trials: u64,
+    /// With --trials: run the batch on one thread (the results are identical).
+    #[arg(long)]
+    sequential: bool,
     /// Plan only: print the grasp map (seed Table 1 layout) and write grasp_map.json;
     /// when the scene gives a grasp, also report that grasp's force closure and quality.
     #[arg(long)]
@@ -207,6 +216,10 @@ fn run(args: &Args) -> anyhow::Result<()> {
             continue;
         }
         let seed = args.seed.unwrap_or(model.seed);
+        if args.trials > 1 {
+            run_batch_cli(args, &model, seed, &mut out)?;
+            continue;
+        }
         if let Some(path) = &args.frame {
             let cam = grasplab::trial::plan_from_camera(&model, seed)
                 .with_context(|| format!("camera view of {}", scene.display()))?;
@@ -274,6 +287,58 @@ fn run(args: &Args) -> anyhow::Result<()> {
             }
         }
     }
+    Ok(())
+}
+
+fn run_batch_cli(
+    args: &Args,
+    model: &Model,
+    seed: u64,
+    out: &mut impl std::io::Write,
+) -> anyhow::Result<()> {
+    use std::io::IsTerminal as _;
+    let seeds: Vec<u64> = (0..args.trials).map(|i| seed.wrapping_add(i)).collect();
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(args.trials)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let done = std::sync::atomic::AtomicU64::new(0);
+    let plain = !std::io::stderr().is_terminal();
+    let on_done = || {
+        bar.inc(1);
+        let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if plain && (k.is_multiple_of(10) || k == args.trials) {
+            eprintln!("{}: {k}/{} trials", model.name, args.trials);
+        }
+    };
+    let start = std::time::Instant::now();
+    let entries = grasplab::trial::run_batch(model, &seeds, !args.sequential, &on_done);
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let summary = grasplab::trial::summarise(&entries);
+    let dir = out_dir(args, model);
+    let (json, csv) = grasplab::report::write_batch_results(&dir, model, &entries, &summary)
+        .with_context(|| format!("writing results for {}", model.scene_path.display()))?;
+    writeln!(
+        out,
+        "{}: {} trials, held {} = {:.1} % (95 % CI {:.1}-{:.1} %), causes {:?}; {:.2} s wall ({:.1} trials/s)",
+        model.name,
+        summary.trials,
+        summary.held,
+        100.0 * summary.success_rate,
+        100.0 * summary.ci95.0,
+        100.0 * summary.ci95.1,
+        summary.causes,
+        wall,
+        summary.trials as f64 / wall.max(1e-9)
+    )?;
+    writeln!(
+        out,
+        "  results: {}  trials: {}",
+        json.display(),
+        csv.display()
+    )?;
     Ok(())
 }
 

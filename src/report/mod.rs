@@ -164,3 +164,49 @@ pub fn trial_summary(r: &TrialResult) -> String {
     }
     s
 }
+
+#[derive(Serialize)]
+struct BatchFile<'a> {
+    schema: &'static str,
+    crate_version: &'static str,
+    scene: &'a str,
+    scene_path: String,
+    seed: u64,
+    summary: &'a crate::trial::BatchSummary,
+    trials: &'a [crate::trial::BatchEntry],
+}
+
+/// Writes a batch's `results.json` (the same schema, with a `summary` and, for trials
+/// that could not run, `{seed, error}` entries) and `trials.csv` into `dir`.
+pub fn write_batch_results(
+    dir: &Path,
+    model: &Model,
+    entries: &[crate::trial::BatchEntry],
+    summary: &crate::trial::BatchSummary,
+) -> Result<(std::path::PathBuf, std::path::PathBuf), ReportError> {
+    std::fs::create_dir_all(dir).map_err(|cause| ReportError::Io {
+        path: dir.display().to_string(),
+        cause,
+    })?;
+    let file = BatchFile {
+        schema: RESULTS_SCHEMA,
+        crate_version: env!("CARGO_PKG_VERSION"),
+        scene: &model.name,
+        scene_path: model.scene_path.display().to_string(),
+        seed: model.seed,
+        summary,
+        trials: entries,
+    };
+    let json = dir.join("results.json");
+    let csv = dir.join("trials.csv");
+    for (path, text) in [
+        (&json, serde_json::to_string_pretty(&file)?),
+        (&csv, crate::trial::trials_csv(entries)),
+    ] {
+        std::fs::write(path, text).map_err(|cause| ReportError::Io {
+            path: path.display().to_string(),
+            cause,
+        })?;
+    }
+    Ok((json, csv))
+}

@@ -1,9 +1,11 @@
 //! Trials: grasp execution, the physical hold test, and the outcome taxonomy.
 
+mod batch;
 mod hold;
 mod outcome;
 mod plan;
 
+pub use batch::{BatchEntry, BatchSummary, run_batch, summarise, trials_csv, wilson_interval};
 pub use hold::{
     Grasped, NoObserver, Phase, TrialObserver, execute_grasp, hold_test, run_hold_test,
 };
