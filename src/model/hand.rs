@@ -471,6 +471,12 @@ impl Pose2 {
         Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y)
     }
 
+    /// Rotates a vector from the parent frame into the local frame.
+    pub fn inverse_transform_vector(&self, v: Vector2<f64>) -> Vector2<f64> {
+        let (s, c) = self.angle_rad.sin_cos();
+        Vector2::new(c * v.x + s * v.y, -s * v.x + c * v.y)
+    }
+
     /// Maps a point from the parent frame into the local frame.
     pub fn inverse_transform_point(&self, p: Point2<f64>) -> Point2<f64> {
         let d = p - self.translation;

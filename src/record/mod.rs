@@ -198,16 +198,6 @@ fn color(c: [u8; 3]) -> rerun::Color {
     rerun::Color::from_rgb(c[0], c[1], c[2])
 }
 
-/// Object pose relative to the palm (centre of mass in the palm frame, angle): the
-/// quantity the hold test's drift is measured on.
-fn object_in_palm(world: &World) -> (Point2<f64>, f64) {
-    let palm = world.palm_pose();
-    (
-        palm.inverse_transform_point(world.object_com_in_world()),
-        world.object_pose().angle_rad - palm.angle_rad,
-    )
-}
-
 /// A friction cone as a wedge: side, apex at the contact, side; the sides at ± the
 /// friction half-angle about the inward normal, `side_m` long.
 fn cone_wedge(c: &crate::planner::Contact, half_angle_rad: f64, side_m: f64) -> [[f32; 2]; 3] {
@@ -426,7 +416,7 @@ impl RerunRecorder {
         c.contact_counts.push(touching);
 
         if let Some((com0, a0)) = self.lift_reference {
-            let (com, a) = object_in_palm(world);
+            let (com, a) = world.object_in_palm();
             c.drift_time_s.push(world.time_s);
             c.drift_step.push(world.steps as i64);
             c.drift_mm.push((com - com0).norm() * 1e3);
@@ -781,7 +771,7 @@ impl TrialObserver for RerunRecorder {
         let changed = self.last_phase != Some(phase);
         if changed && phase == Phase::Settle && self.lift_reference.is_none() {
             // The lift: drift is measured from here on, as in the hold test.
-            self.lift_reference = Some(object_in_palm(world));
+            self.lift_reference = Some(world.object_in_palm());
         }
         self.last_phase = Some(phase);
         if let Some(mut sensor) = self.tactile.take() {

@@ -70,16 +70,6 @@ fn physics_error(world: &World, max_speed: f64) -> Option<Failure> {
     None
 }
 
-/// Object pose relative to the palm: (centre of mass in palm frame, angle).
-fn object_in_palm(world: &World) -> (Point2<f64>, f64) {
-    let palm = world.palm_pose();
-    let com = world.object_com_in_world();
-    (
-        palm.inverse_transform_point(com),
-        world.object_pose().angle_rad - palm.angle_rad,
-    )
-}
-
 /// A world in which the hand has closed on the object and squeezed it, still on the
 /// table support: the state between grasp execution and the hold test.
 pub struct Grasped {
@@ -318,7 +308,7 @@ pub fn hold_test(model: &Model, grasped: Grasped, observer: &mut dyn TrialObserv
 
     // Lift: remove the support; drift is measured from here on.
     world.set_support(0.0, 0.0);
-    let mut tracker = DriftTracker::new(object_in_palm(&world));
+    let mut tracker = DriftTracker::new(world.object_in_palm());
     let settle_steps = (t.settle_s / dt).ceil() as u64;
     for _ in 0..settle_steps {
         step_or_fail!(Phase::Settle, &tracker);
@@ -612,7 +602,7 @@ impl DriftTracker {
     }
 
     fn update(&mut self, world: &World) -> (f64, f64) {
-        let (p, a) = object_in_palm(world);
+        let (p, a) = world.object_in_palm();
         let d = (p - self.reference.0).norm();
         let r = wrap_angle(a - self.reference.1).abs();
         self.current = (d, r);

@@ -31,16 +31,12 @@ pub fn plan_true_polygon(model: &Model) -> Result<GraspMap, PlannerError> {
 /// (object frame at the object's scene pose).
 pub fn grasp_from_world_contacts(model: &Model, contacts: &[Contact; 3]) -> GraspSpec {
     let pose = model.object.pose;
-    let (s, c) = (-pose.angle_rad).sin_cos();
     GraspSpec {
         contacts: contacts
             .iter()
-            .map(|k| {
-                let n = k.inward_normal;
-                ContactSpec {
-                    point: pose.inverse_transform_point(k.point),
-                    normal: nalgebra::Vector2::new(c * n.x - s * n.y, s * n.x + c * n.y),
-                }
+            .map(|k| ContactSpec {
+                point: pose.inverse_transform_point(k.point),
+                normal: pose.inverse_transform_vector(k.inward_normal),
             })
             .collect(),
         forces_n: None,

@@ -313,6 +313,16 @@ impl World {
         Point2::new(c.x as f64, c.y as f64)
     }
 
+    /// The object relative to the palm: its centre of mass in the palm frame and its
+    /// angle relative to the palm's. Drift is measured on this (hold test, recordings).
+    pub fn object_in_palm(&self) -> (Point2<f64>, f64) {
+        let palm = self.palm_pose();
+        (
+            palm.inverse_transform_point(self.object_com_in_world()),
+            self.object_pose().angle_rad - palm.angle_rad,
+        )
+    }
+
     /// World position of a fingertip centre, from the simulated bodies.
     pub fn tip_in_world(&self, finger: usize) -> Point2<f64> {
         let col = &self.physics.colliders[self.fingers[finger].tip_collider];
