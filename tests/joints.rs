@@ -157,3 +157,30 @@ fn every_shipped_object_builds_a_world_with_its_mass() {
         assert!((com - want).norm() < 1e-5, "{name}: com {com} vs {want}");
     }
 }
+
+/// The object's displacement after `seconds` of a constant push `force_n` (along +x) on the
+/// table support.
+fn pushed_on_table(force_n: f64, seconds: f64) -> f64 {
+    let mut model = common::scene_with("box", 0.1, BOX_FC, "");
+    // Fingers far away: only the table acts.
+    model.object.pose.translation = Vector2::new(1.0, 1.0);
+    let q = preshape(&model);
+    let mut world = World::build(&model, &q).unwrap();
+    let start = world.object_com_in_world();
+    world.set_disturbance(Vector2::new(force_n, 0.0), 0.0);
+    let steps = (seconds / world.dt_s()).round() as usize;
+    for _ in 0..steps {
+        world.step();
+    }
+    (world.object_com_in_world() - start).norm()
+}
+
+#[test]
+fn the_table_holds_pushes_below_its_friction_and_yields_above() {
+    // μ m g = 0.3 · 0.1 kg · 9.81 m/s² = 0.294 N (the scene default friction 0.3).
+    let below = pushed_on_table(0.2, 1.0);
+    let above = pushed_on_table(0.6, 1.0);
+    assert!(below < 1e-5, "a 0.2 N push moved the object {:.4} mm", below * 1e3);
+    // Above the limit the object slides against the remaining viscous support.
+    assert!(above > 1e-3, "a 0.6 N push moved the object only {:.4} mm", above * 1e3);
+}

@@ -16,7 +16,7 @@ use anyhow::Context as _;
 use clap::Parser;
 use grasplab::model::Model;
 use grasplab::record::{RecordOptions, RerunRecorder, run_recorded_trial};
-use grasplab::trial::{NoObserver, run_trial};
+use grasplab::trial::{LoopMode, NoObserver, run_trial, with_loop};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -42,6 +42,16 @@ struct Args {
     /// With --trials: run the batch on one thread (the results are identical).
     #[arg(long)]
     sequential: bool,
+    /// Open loop, closed loop (the tactile correction), or both on the same seeds
+    /// (default: as the scene's `[closed_loop] enabled` says). `both` runs a batch and
+    /// compares the loops (two-proportion z-test and the paired McNemar test).
+    #[arg(long = "loop", value_enum, value_name = "MODE")]
+    loop_mode: Option<LoopArg>,
+    /// Sweep the per-finger positioning σ (mm, comma-separated, e.g. 0,1,2,3,4,6): for each
+    /// value and scene, --trials trials open and closed loop; writes sweep.csv and
+    /// sweep.png to the output directory.
+    #[arg(long, value_name = "MM,MM,...", value_delimiter = ',', num_args = 1..)]
+    sweep: Option<Vec<f64>>,
     /// Plan only: print the grasp map (seed Table 1 layout) and write grasp_map.json;
     /// when the scene gives a grasp, also report that grasp's force closure and quality.
     #[arg(long)]
@@ -66,6 +76,26 @@ struct Args {
     /// Open the recording in the rerun viewer (0.36) when a `rerun` binary is on PATH.
     #[arg(long, conflicts_with = "no_rrd")]
     spawn: bool,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum LoopArg {
+    Open,
+    Closed,
+    Both,
+}
+
+impl Args {
+    /// The loop modes to run `model` in.
+    fn modes(&self, model: &Model) -> Vec<LoopMode> {
+        match self.loop_mode {
+            Some(LoopArg::Open) => vec![LoopMode::Open],
+            Some(LoopArg::Closed) => vec![LoopMode::Closed],
+            Some(LoopArg::Both) => vec![LoopMode::Open, LoopMode::Closed],
+            None if model.closed_loop.enabled => vec![LoopMode::Closed],
+            None => vec![LoopMode::Open],
+        }
+    }
 }
 
 /// The `rerun` binary on PATH, if any.
@@ -209,26 +239,35 @@ fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     let mut out = std::io::stdout().lock();
-    for scene in &args.scenes {
-        let model = Model::load(scene)?;
+    let models = args
+        .scenes
+        .iter()
+        .map(|p| Model::load(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    if let Some(sigmas) = &args.sweep {
+        return run_sweep(args, &models, sigmas, &mut out);
+    }
+    let batch = args.trials > 1 || args.loop_mode == Some(LoopArg::Both);
+    if batch && !args.plan_only {
+        return run_batch_cli(args, &models, &mut out);
+    }
+    for model in &models {
+        let scene = &model.scene_path;
         if args.plan_only {
-            plan_only(args, &model, &mut out)?;
+            plan_only(args, model, &mut out)?;
             continue;
         }
+        let model = &with_loop(model, args.modes(model)[0]);
         let seed = args.seed.unwrap_or(model.seed);
-        if args.trials > 1 {
-            run_batch_cli(args, &model, seed, &mut out)?;
-            continue;
-        }
         if let Some(path) = &args.frame {
-            let cam = grasplab::trial::plan_from_camera(&model, seed)
+            let cam = grasplab::trial::plan_from_camera(model, seed)
                 .with_context(|| format!("camera view of {}", scene.display()))?;
             write_frame(path, &cam, &mut out)?;
         }
         let start = std::time::Instant::now();
-        let rrd = rrd_path(args, &model);
+        let rrd = rrd_path(args, model);
         let (result, recorded) = match &rrd {
-            None => (run_trial(&model, seed, &mut NoObserver)?, None),
+            None => (run_trial(model, seed, &mut NoObserver)?, None),
             Some(path) => {
                 if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
                     std::fs::create_dir_all(dir)
@@ -237,9 +276,9 @@ fn run(args: &Args) -> anyhow::Result<()> {
                 let options = RecordOptions {
                     every_k_steps: args.rrd_every,
                 };
-                let mut rec = RerunRecorder::to_file(path, &model, options)
+                let mut rec = RerunRecorder::to_file(path, model, options)
                     .with_context(|| format!("recording to {}", path.display()))?;
-                let result = run_recorded_trial(&model, seed, &mut rec)?;
+                let result = run_recorded_trial(model, seed, &mut rec)?;
                 let stats = rec
                     .finish()
                     .with_context(|| format!("writing {}", path.display()))?;
@@ -248,8 +287,8 @@ fn run(args: &Args) -> anyhow::Result<()> {
         };
         let wall = start.elapsed().as_secs_f64();
         write!(out, "{}", grasplab::report::trial_summary(&result))?;
-        let dir = out_dir(args, &model);
-        let path = grasplab::report::write_results(&dir, &model, std::slice::from_ref(&result))
+        let dir = out_dir(args, model);
+        let path = grasplab::report::write_results(&dir, model, std::slice::from_ref(&result))
             .with_context(|| format!("writing results for {}", scene.display()))?;
         writeln!(
             out,
@@ -268,76 +307,227 @@ fn run(args: &Args) -> anyhow::Result<()> {
                 rrd.display()
             )?;
             if args.spawn {
-                match rerun_on_path() {
-                    Some(bin) => {
-                        std::process::Command::new(&bin)
-                            .arg(rrd)
-                            .spawn()
-                            .with_context(|| format!("starting {}", bin.display()))?;
-                        writeln!(out, "  viewer: {} {}", bin.display(), rrd.display())?;
-                    }
-                    None => writeln!(
-                        out,
-                        "  --spawn: no `rerun` viewer on PATH; install one of the same \
-                         version (0.36), e.g. `pip install rerun-sdk==0.36.*` or \
-                         `cargo install rerun-cli@0.36 --locked`, then run `rerun {}`",
-                        rrd.display()
-                    )?,
-                }
+                spawn_viewer(rrd, &mut out)?;
             }
         }
     }
     Ok(())
 }
 
+fn spawn_viewer(rrd: &std::path::Path, out: &mut impl std::io::Write) -> anyhow::Result<()> {
+    match rerun_on_path() {
+        Some(bin) => {
+            std::process::Command::new(&bin)
+                .arg(rrd)
+                .spawn()
+                .with_context(|| format!("starting {}", bin.display()))?;
+            writeln!(out, "  viewer: {} {}", bin.display(), rrd.display())?;
+        }
+        None => writeln!(
+            out,
+            "  --spawn: no `rerun` viewer on PATH; install one of the same \
+             version (0.36), e.g. `pip install rerun-sdk==0.36.*` or \
+             `cargo install rerun-cli@0.36 --locked`, then run `rerun {}`",
+            rrd.display()
+        )?,
+    }
+    Ok(())
+}
+
+/// Progress for `total` trials: a bar on a terminal, a line every 10 % otherwise.
+struct Progress {
+    bar: indicatif::ProgressBar,
+    done: std::sync::atomic::AtomicU64,
+    total: u64,
+    plain: bool,
+    label: String,
+}
+
+impl Progress {
+    fn new(total: u64, label: String) -> Self {
+        use std::io::IsTerminal as _;
+        let terminal = std::io::stderr().is_terminal();
+        let bar = if terminal {
+            indicatif::ProgressBar::new(total)
+        } else {
+            indicatif::ProgressBar::hidden()
+        };
+        Self {
+            bar,
+            done: std::sync::atomic::AtomicU64::new(0),
+            total,
+            plain: !terminal,
+            label,
+        }
+    }
+
+    fn tick(&self) {
+        self.bar.inc(1);
+        let k = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        let step = (self.total / 10).max(1);
+        if self.plain && (k.is_multiple_of(step) || k == self.total) {
+            eprintln!("{}: {k}/{} trials", self.label, self.total);
+        }
+    }
+}
+
+/// The (model, seed) jobs of `models` in `modes`, --trials seeds each.
+fn jobs<'m>(args: &Args, models: &'m [Model]) -> Vec<(&'m Model, u64)> {
+    let mut jobs = Vec::new();
+    for m in models {
+        let seed = args.seed.unwrap_or(m.seed);
+        for i in 0..args.trials {
+            jobs.push((m, seed.wrapping_add(i)));
+        }
+    }
+    jobs
+}
+
 fn run_batch_cli(
     args: &Args,
-    model: &Model,
-    seed: u64,
+    models: &[Model],
     out: &mut impl std::io::Write,
 ) -> anyhow::Result<()> {
-    use std::io::IsTerminal as _;
-    let seeds: Vec<u64> = (0..args.trials).map(|i| seed.wrapping_add(i)).collect();
-    let bar = if std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::new(args.trials)
+    let variants: Vec<Model> = models
+        .iter()
+        .flat_map(|m| args.modes(m).into_iter().map(|mode| with_loop(m, mode)))
+        .collect();
+    let jobs = jobs(args, &variants);
+    let label = if models.len() == 1 {
+        models[0].name.clone()
     } else {
-        indicatif::ProgressBar::hidden()
+        format!("{} scenes", models.len())
     };
-    let done = std::sync::atomic::AtomicU64::new(0);
-    let plain = !std::io::stderr().is_terminal();
-    let on_done = || {
-        bar.inc(1);
-        let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-        if plain && (k.is_multiple_of(10) || k == args.trials) {
-            eprintln!("{}: {k}/{} trials", model.name, args.trials);
-        }
-    };
+    let progress = Progress::new(jobs.len() as u64, label.clone());
     let start = std::time::Instant::now();
-    let entries = grasplab::trial::run_batch(model, &seeds, !args.sequential, &on_done);
-    bar.finish_and_clear();
+    let entries = grasplab::trial::run_jobs(&jobs, !args.sequential, &|| progress.tick());
+    progress.bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
-    let summary = grasplab::trial::summarise(&entries);
-    let dir = out_dir(args, model);
-    let (json, csv) = grasplab::report::write_batch_results(&dir, model, &entries, &summary)
-        .with_context(|| format!("writing results for {}", model.scene_path.display()))?;
+    // Per scene, then (with several scenes) the suite.
+    for m in models {
+        let of: Vec<_> = entries
+            .iter()
+            .filter(|e| e.scene() == m.name)
+            .cloned()
+            .collect();
+        let summary = grasplab::trial::summarise(&of);
+        let dir = out_dir(args, m);
+        let seed = args.seed.unwrap_or(m.seed);
+        let (json, csv) = grasplab::report::write_batch_results(&dir, &[m], seed, &of, &summary)
+            .with_context(|| format!("writing results for {}", m.scene_path.display()))?;
+        write!(out, "{}", grasplab::report::batch_summary_text(&m.name, &summary))?;
+        writeln!(out, "  results: {}  trials: {}", json.display(), csv.display())?;
+    }
+    if models.len() > 1 {
+        let summary = grasplab::trial::summarise(&entries);
+        let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out"));
+        let refs: Vec<&Model> = models.iter().collect();
+        let seed = args.seed.unwrap_or(models[0].seed);
+        let (json, csv) =
+            grasplab::report::write_batch_results(&dir, &refs, seed, &entries, &summary)
+                .context("writing the suite's results")?;
+        write!(out, "{}", grasplab::report::batch_summary_text("suite", &summary))?;
+        writeln!(out, "  results: {}  trials: {}", json.display(), csv.display())?;
+    }
     writeln!(
         out,
-        "{}: {} trials, held {} = {:.1} % (95 % CI {:.1}-{:.1} %), causes {:?}; {:.2} s wall ({:.1} trials/s)",
-        model.name,
-        summary.trials,
-        summary.held,
-        100.0 * summary.success_rate,
-        100.0 * summary.ci95.0,
-        100.0 * summary.ci95.1,
-        summary.causes,
+        "{} trials in {:.2} s wall ({:.1} trials/s)",
+        entries.len(),
         wall,
-        summary.trials as f64 / wall.max(1e-9)
+        entries.len() as f64 / wall.max(1e-9)
     )?;
+    Ok(())
+}
+
+fn run_sweep(
+    args: &Args,
+    models: &[Model],
+    sigmas: &[f64],
+    out: &mut impl std::io::Write,
+) -> anyhow::Result<()> {
+    if let Some(bad) = sigmas.iter().find(|s| !(s.is_finite() && (0.0..=50.0).contains(*s))) {
+        anyhow::bail!("--sweep: positioning σ must lie in [0, 50] mm, got {bad}");
+    }
+    let modes = match args.loop_mode {
+        Some(LoopArg::Open) => vec![LoopMode::Open],
+        Some(LoopArg::Closed) => vec![LoopMode::Closed],
+        _ => vec![LoopMode::Open, LoopMode::Closed],
+    };
+    let mut variants = Vec::new();
+    for &sigma in sigmas {
+        for m in models {
+            for &mode in &modes {
+                let mut v = with_loop(m, mode);
+                v.errors.finger_sigma_m = sigma * 1e-3;
+                variants.push((sigma, v));
+            }
+        }
+    }
+    let all: Vec<Model> = variants.iter().map(|(_, v)| v.clone()).collect();
+    let jobs = jobs(args, &all);
+    let progress = Progress::new(jobs.len() as u64, "sweep".into());
+    let start = std::time::Instant::now();
+    let entries = grasplab::trial::run_jobs(&jobs, !args.sequential, &|| progress.tick());
+    progress.bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let per = args.trials as usize;
+    let mut points = Vec::new();
+    for &sigma in sigmas {
+        for &mode in &modes {
+            // The entries of this σ and mode, over every scene.
+            let of: Vec<_> = variants
+                .iter()
+                .enumerate()
+                .filter(|(_, (s, v))| *s == sigma && v.closed_loop.enabled == (mode == LoopMode::Closed))
+                .flat_map(|(k, _)| entries[k * per..(k + 1) * per].iter().cloned())
+                .collect();
+            let summary = grasplab::trial::summarise(&of);
+            let Some(m) = summary.modes.first() else {
+                continue;
+            };
+            writeln!(
+                out,
+                "σ = {sigma} mm, {} loop: held {}/{} = {:.1} % (95 % CI {:.1}-{:.1} %); |tangential error| {:.2} -> {:.2} mm",
+                mode.as_str(),
+                m.held,
+                m.trials,
+                100.0 * m.success_rate,
+                100.0 * m.ci95.0,
+                100.0 * m.ci95.1,
+                m.mean_tangential_error_mm.0,
+                m.mean_tangential_error_mm.1
+            )?;
+            points.push(grasplab::report::SweepPoint {
+                finger_sigma_mm: sigma,
+                loop_mode: mode,
+                trials: m.trials,
+                held: m.held,
+                success_rate: m.success_rate,
+                ci95: m.ci95,
+                mean_tangential_error_mm: m.mean_tangential_error_mm,
+            });
+        }
+    }
+    let dir = match (&args.out, models) {
+        (Some(d), _) => d.clone(),
+        (None, [m]) => PathBuf::from("out").join(&m.name),
+        (None, _) => PathBuf::from("out"),
+    };
+    let names: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
+    let title = format!(
+        "{}: {} trials per point, {}",
+        names.join(", "),
+        args.trials * models.len() as u64,
+        if names.len() == 1 { "one scene" } else { "all scenes" }
+    );
+    let (csv, png) = grasplab::report::write_sweep(&dir, &title, &points)?;
     writeln!(
         out,
-        "  results: {}  trials: {}",
-        json.display(),
-        csv.display()
+        "  sweep: {}  plot: {}  ({} trials in {:.1} s wall)",
+        csv.display(),
+        png.display(),
+        entries.len(),
+        wall
     )?;
     Ok(())
 }

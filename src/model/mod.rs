@@ -7,10 +7,12 @@ mod error;
 mod hand;
 mod object;
 mod scene;
+mod uncertainty;
 
 pub use error::ModelError;
 pub use hand::{
     FINGER_COUNT, FingerModel, HandModel, JointModel, LinkModel, MAX_JOINTS, MotorModel, Pose2,
 };
 pub use object::ObjectAsset;
+pub use uncertainty::{ClosedLoopParams, ErrorModel};
 pub use scene::{ContactSpec, GraspSpec, HandPlacement, Model, ObjectModel, TrialParams};

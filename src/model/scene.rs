@@ -37,6 +37,12 @@ struct SceneFile {
     /// Vision tunables.
     #[serde(default)]
     vision: crate::vision::VisionParams,
+    /// Positioning uncertainty drawn per trial.
+    #[serde(default)]
+    errors: super::uncertainty::ErrorsSection,
+    /// The tactile correction loop.
+    #[serde(default)]
+    closed_loop: super::uncertainty::ClosedLoopSection,
 }
 
 #[derive(Debug, Deserialize)]
@@ -138,6 +144,7 @@ impl Default for SqueezeSection {
 struct SupportSection {
     linear_damping_per_s: f64,
     angular_damping_per_s: f64,
+    friction: f64,
     settle_s: f64,
 }
 
@@ -146,6 +153,7 @@ impl Default for SupportSection {
         Self {
             linear_damping_per_s: 30.0,
             angular_damping_per_s: 30.0,
+            friction: 0.3,
             settle_s: 0.3,
         }
     }
@@ -244,6 +252,8 @@ pub struct TrialParams {
     pub support_linear_damping_per_s: f64,
     /// Table support as angular velocity damping before the lift, 1/s.
     pub support_angular_damping_per_s: f64,
+    /// Object–table friction coefficient before the lift (Coulomb, under g = 9.81 m/s²).
+    pub support_friction: f64,
     /// Settling time after the support is removed, seconds.
     pub settle_s: f64,
     /// Peak disturbance force, newtons.
@@ -340,6 +350,10 @@ pub struct Model {
     pub camera: crate::camera::CameraModel,
     /// Vision tunables.
     pub vision: crate::vision::VisionParams,
+    /// Positioning uncertainty drawn per trial.
+    pub errors: super::uncertainty::ErrorModel,
+    /// The tactile correction loop.
+    pub closed_loop: super::uncertainty::ClosedLoopParams,
 }
 
 impl Model {
@@ -427,6 +441,12 @@ impl Model {
             key: format!("camera.{}", e.field),
             reason: e.reason.clone(),
         })?;
+        let errors = super::uncertainty::validate_errors(path, &f.errors)?;
+        let closed_loop = super::uncertainty::validate_closed_loop(
+            path,
+            &f.closed_loop,
+            &hand.model.tactile,
+        )?;
         let name = f.name.unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -443,6 +463,8 @@ impl Model {
             planner,
             camera: f.camera,
             vision: f.vision,
+            errors,
+            closed_loop,
         })
     }
 }
@@ -490,6 +512,7 @@ fn validate_trial(path: &Path, t: &TrialSection) -> Result<TrialParams, ModelErr
             .non_negative("linear_damping_per_s", t.support.linear_damping_per_s)?,
         support_angular_damping_per_s: su
             .non_negative("angular_damping_per_s", t.support.angular_damping_per_s)?,
+        support_friction: su.range("friction", t.support.friction, 0.0, 10.0)?,
         settle_s: su.non_negative("settle_s", t.support.settle_s)?,
         disturbance_force_n: d.non_negative("force_n", t.disturbance.force_n)?,
         disturbance_torque_nm: d.non_negative("torque_nm", t.disturbance.torque_nm)?,

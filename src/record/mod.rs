@@ -79,8 +79,6 @@ pub enum RecordError {
 ///
 /// Every hook defaults to doing nothing, so [`NoObserver`] is a free `Recorder`.
 pub trait Recorder: TrialObserver {
-    /// The camera frame, the visual features and the grasp map, before the hand moves.
-    fn on_camera_plan(&mut self, _model: &Model, _plan: &CameraPlan) {}
     /// The trial's result, after its last step.
     fn on_result(&mut self, _result: &TrialResult) {}
 }
@@ -766,6 +764,11 @@ impl RerunRecorder {
 }
 
 impl TrialObserver for RerunRecorder {
+    fn on_camera_plan(&mut self, model: &Model, plan: &CameraPlan) {
+        let r = self.log_camera_plan(model, plan);
+        self.keep(r);
+    }
+
     fn on_step(&mut self, world: &World, phase: Phase) {
         self.stats.steps_seen += 1;
         let changed = self.last_phase != Some(phase);
@@ -790,11 +793,6 @@ impl TrialObserver for RerunRecorder {
 }
 
 impl Recorder for RerunRecorder {
-    fn on_camera_plan(&mut self, model: &Model, plan: &CameraPlan) {
-        let r = self.log_camera_plan(model, plan);
-        self.keep(r);
-    }
-
     fn on_result(&mut self, result: &TrialResult) {
         let r = self.send_step_columns();
         self.keep(r);
@@ -811,18 +809,6 @@ pub fn run_recorded_trial(
     seed: u64,
     recorder: &mut dyn Recorder,
 ) -> Result<TrialResult, TrialError> {
-    // The same deterministic render → vision → plan that `run_trial` executes on a scene
-    // without a grasp (same seed, same map), computed once more here for the recording.
-    match crate::trial::plan_from_camera(model, seed) {
-        Ok(plan) => recorder.on_camera_plan(model, &plan),
-        Err(e) if model.grasp.is_none() => {
-            return Err(TrialError::Pipeline {
-                scene: model.scene_path.display().to_string(),
-                source: e,
-            });
-        }
-        Err(_) => {}
-    }
     let result = crate::trial::run_trial(model, seed, recorder)?;
     recorder.on_result(&result);
     Ok(result)

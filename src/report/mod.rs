@@ -1,14 +1,26 @@
 //! Result files and human-readable summaries.
 //!
-//! `results.json` schema (version 1):
+//! `results.json` schema (version 2):
 //! ```text
-//! { "schema": "grasplab.results/1",
+//! { "schema": "grasplab.results/2",
 //!   "crate_version": "0.1.0",
-//!   "scene": "default", "scene_path": "scenes/default.toml", "seed": 1,
-//!   "trials": [ { "scene", "object", "seed",
+//!   "scenes": [ {"name", "path"} ], "seed": 1,
+//!   "summary": {...},                       (batches: per loop mode, see below)
+//!   "trials": [ { "scene", "object", "seed", "loop_mode": "open|closed",
+//!                 "errors": { "finger_offsets_mm": [[x, y] x3], "object_offset_mm", "object_rotation_deg",
+//!                             "camera_offset_mm", "camera_rotation_deg" },
 //!                 "grasp": {"source": "scene"} | {"source": "none_found"} |
 //!                          {"source": "planner", "contacts_mm", "distances_mm", "focus_mm",
 //!                           "focus_offset_mm", "focus_radius_mm", "epsilon", "predicted_hold", "table"},
+//!                 "positioning": [ { "finger", "error_before_mm": [t, n], "error_after_mm": [t, n],
+//!                                    "correction_mm",
+//!                                    "steps": [ { "time_s", "site": "planned|probe|corrected",
+//!                                                 "matched": null | { "motion_px": [u, v], "recentred",
+//!                                                     "tangent_observable", "normal_observable", "weak",
+//!                                                     "out_of_range", "mad",
+//!                                                     "coding": {"bits", "entropy_bits", "psnr_db", "mean_abs_error"} },
+//!                                                 "estimated_error_mm": [t, n], "next_target_mm" } ] } x3 ],
+//!                 "object_pushed": [mm, deg] | null,
 //!                 "hold": { "held": bool, "cause": "held|slipped|dropped|approach_failed|unreachable|physics_error|no_grasp",
 //!                           "detail": str,
 //!                           "approach": [ {"touched", "travel_mm", "touch_time_s"} x3 ],
@@ -16,9 +28,17 @@
 //!                           "max_drift_mm", "max_drift_deg", "final_drift_mm", "final_drift_deg",
 //!                           "disturbances": [ {"disturbance": {"kind": "force", "direction_deg"} | {"kind": "torque", "sign"},
 //!                                              "target", "held_magnitude", "held", "peak_drift_mm", "peak_drift_deg"} ],
-//!                           "sim_time_s", "steps" } } ] }
+//!                           "sim_time_s", "steps" } }
+//!               | { "scene", "seed", "loop_mode", "error" } ] }
+//! summary: { "trials", "modes": [ { "loop_mode", "trials", "held", "success_rate", "ci95": [lo, hi],
+//!                                   "causes": {cause: n}, "confusion": {...}, "mean_tangential_error_mm": [before, after] } ],
+//!            "comparison": null | { "difference", "z", "p_one_sided", "only_closed_held", "only_open_held",
+//!                                   "mcnemar_p_one_sided" } }
 //! ```
-//! Forces are newtons, torques N·m, drifts millimetres and degrees.
+//! Positioning errors are (tangential, normal) along the planned contact's tangent and
+//! inward normal. Forces are newtons, torques N·m, drifts millimetres and degrees.
+
+mod plot;
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -30,7 +50,7 @@ use crate::model::Model;
 use crate::trial::{Disturbance, TrialResult};
 
 /// Schema identifier written into every `results.json`.
-pub const RESULTS_SCHEMA: &str = "grasplab.results/1";
+pub const RESULTS_SCHEMA: &str = "grasplab.results/2";
 
 /// Writing a result file failed.
 #[derive(Debug, Error)]
@@ -46,14 +66,37 @@ pub enum ReportError {
     /// Serialisation error.
     #[error("serialising results: {0}")]
     Json(#[from] serde_json::Error),
+    /// Drawing a plot failed.
+    #[error("{path}: plotting: {reason}")]
+    Plot {
+        /// The image file.
+        path: String,
+        /// What failed.
+        reason: String,
+    },
+}
+
+#[derive(Serialize)]
+struct SceneRef {
+    name: String,
+    path: String,
+}
+
+fn scene_refs(models: &[&Model]) -> Vec<SceneRef> {
+    models
+        .iter()
+        .map(|m| SceneRef {
+            name: m.name.clone(),
+            path: m.scene_path.display().to_string(),
+        })
+        .collect()
 }
 
 #[derive(Serialize)]
 struct ResultsFile<'a> {
     schema: &'static str,
     crate_version: &'static str,
-    scene: &'a str,
-    scene_path: String,
+    scenes: Vec<SceneRef>,
     seed: u64,
     trials: &'a [TrialResult],
 }
@@ -63,8 +106,7 @@ pub fn results_json(model: &Model, trials: &[TrialResult]) -> Result<String, Rep
     let file = ResultsFile {
         schema: RESULTS_SCHEMA,
         crate_version: env!("CARGO_PKG_VERSION"),
-        scene: &model.name,
-        scene_path: model.scene_path.display().to_string(),
+        scenes: scene_refs(&[model]),
         seed: model.seed,
         trials,
     };
@@ -103,19 +145,73 @@ pub fn trial_summary(r: &TrialResult) -> String {
         h.cause.as_str().to_uppercase(),
         h.detail
     );
-    if let crate::trial::GraspOrigin::Planner {
-        table,
-        predicted_hold,
-        ..
-    } = &r.grasp
-    {
+    let mode = match r.loop_mode {
+        crate::trial::LoopMode::Open => "open loop",
+        crate::trial::LoopMode::Closed => "closed loop",
+    };
+    match &r.grasp {
+        crate::trial::GraspOrigin::Planner {
+            table,
+            predicted_hold,
+            ..
+        } => {
+            let _ = writeln!(
+                s,
+                "  grasp planned from the camera ({mode}), predicted to {}:",
+                if *predicted_hold { "hold" } else { "fail" }
+            );
+            for line in table.lines() {
+                let _ = writeln!(s, "  {line}");
+            }
+        }
+        crate::trial::GraspOrigin::Scene => {
+            let _ = writeln!(s, "  the scene's grasp ({mode})");
+        }
+        crate::trial::GraspOrigin::NoneFound => {}
+    }
+    if !r.positioning.is_empty() {
         let _ = writeln!(
             s,
-            "  grasp planned from the camera (open loop), predicted to {}:",
-            if *predicted_hold { "hold" } else { "fail" }
+            "  positioning (tangential, normal) mm: error at touch -> after correction; moves by touch"
         );
-        for line in table.lines() {
-            let _ = writeln!(s, "  {line}");
+        for p in &r.positioning {
+            let probes = p
+                .steps
+                .iter()
+                .filter(|s| s.site == crate::trial::TouchSite::Probe)
+                .count();
+            let first = p.steps.first().and_then(|s| s.matched);
+            let motion = first.map_or("no match".to_string(), |m| {
+                format!(
+                    "motion ({:+.1}, {:+.1}) px{}",
+                    m.motion_px[0],
+                    m.motion_px[1],
+                    if m.tangent_observable {
+                        ""
+                    } else {
+                        ", tangent undetermined"
+                    }
+                )
+            });
+            let bits: usize = p
+                .steps
+                .iter()
+                .filter_map(|s| s.matched.map(|m| m.coding.bits))
+                .sum();
+            let _ = writeln!(
+                s,
+                "    {}: ({:+.2}, {:+.2}) -> ({:+.2}, {:+.2}); correction {:+.2} mm; {} touches ({} probes); first {}; G_e coded in {} bits",
+                p.finger,
+                p.error_before_mm[0],
+                p.error_before_mm[1],
+                p.error_after_mm[0],
+                p.error_after_mm[1],
+                p.correction_mm,
+                p.steps.len(),
+                probes,
+                motion,
+                bits
+            );
         }
     }
     if !h.contact_force_n.is_empty() {
@@ -169,44 +265,153 @@ pub fn trial_summary(r: &TrialResult) -> String {
 struct BatchFile<'a> {
     schema: &'static str,
     crate_version: &'static str,
-    scene: &'a str,
-    scene_path: String,
+    scenes: Vec<SceneRef>,
     seed: u64,
     summary: &'a crate::trial::BatchSummary,
     trials: &'a [crate::trial::BatchEntry],
 }
 
-/// Writes a batch's `results.json` (the same schema, with a `summary` and, for trials
-/// that could not run, `{seed, error}` entries) and `trials.csv` into `dir`.
-pub fn write_batch_results(
-    dir: &Path,
-    model: &Model,
-    entries: &[crate::trial::BatchEntry],
-    summary: &crate::trial::BatchSummary,
-) -> Result<(std::path::PathBuf, std::path::PathBuf), ReportError> {
+fn write_text(path: &Path, text: &str) -> Result<(), ReportError> {
+    std::fs::write(path, text).map_err(|cause| ReportError::Io {
+        path: path.display().to_string(),
+        cause,
+    })
+}
+
+fn create_dir(dir: &Path) -> Result<(), ReportError> {
     std::fs::create_dir_all(dir).map_err(|cause| ReportError::Io {
         path: dir.display().to_string(),
         cause,
-    })?;
+    })
+}
+
+/// Writes a batch's `results.json` (the same schema, with a `summary` and, for trials
+/// that could not run, `{scene, seed, loop_mode, error}` entries) and `trials.csv` into
+/// `dir`. `models` are the scenes the batch ran; `seed` its first seed.
+pub fn write_batch_results(
+    dir: &Path,
+    models: &[&Model],
+    seed: u64,
+    entries: &[crate::trial::BatchEntry],
+    summary: &crate::trial::BatchSummary,
+) -> Result<(std::path::PathBuf, std::path::PathBuf), ReportError> {
+    create_dir(dir)?;
     let file = BatchFile {
         schema: RESULTS_SCHEMA,
         crate_version: env!("CARGO_PKG_VERSION"),
-        scene: &model.name,
-        scene_path: model.scene_path.display().to_string(),
-        seed: model.seed,
+        scenes: scene_refs(models),
+        seed,
         summary,
         trials: entries,
     };
     let json = dir.join("results.json");
     let csv = dir.join("trials.csv");
-    for (path, text) in [
-        (&json, serde_json::to_string_pretty(&file)?),
-        (&csv, crate::trial::trials_csv(entries)),
-    ] {
-        std::fs::write(path, text).map_err(|cause| ReportError::Io {
-            path: path.display().to_string(),
-            cause,
-        })?;
-    }
+    write_text(&json, &serde_json::to_string_pretty(&file)?)?;
+    write_text(&csv, &crate::trial::trials_csv(entries))?;
     Ok((json, csv))
+}
+
+/// A batch summary in a few lines: per loop mode the success rate with its interval, the
+/// causes and the prediction's agreement; then closed against open.
+pub fn batch_summary_text(label: &str, summary: &crate::trial::BatchSummary) -> String {
+    let mut s = String::new();
+    for m in &summary.modes {
+        let c = &m.confusion;
+        let _ = writeln!(
+            s,
+            "{label} [{} loop]: {} trials, held {} = {:.1} % (95 % CI {:.1}-{:.1} %); causes {}",
+            m.loop_mode.as_str(),
+            m.trials,
+            m.held,
+            100.0 * m.success_rate,
+            100.0 * m.ci95.0,
+            100.0 * m.ci95.1,
+            m.causes
+                .iter()
+                .map(|(k, v)| format!("{k} {v}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        let _ = writeln!(
+            s,
+            "  |tangential error| mean {:.2} mm at touch -> {:.2} mm at the squeeze; prediction vs outcome: \
+             held/held {}, held/failed {}, failed/held {}, failed/failed {}, unpredicted {}",
+            m.mean_tangential_error_mm.0,
+            m.mean_tangential_error_mm.1,
+            c.predicted_held_and_held,
+            c.predicted_held_but_failed,
+            c.predicted_failed_but_held,
+            c.predicted_failed_and_failed,
+            c.unpredicted
+        );
+    }
+    if let Some(c) = &summary.comparison {
+        let _ = writeln!(
+            s,
+            "  closed - open: {:+.1} points; two-proportion z = {:.2} (one-sided p = {:.2e}); \
+             paired: {} seeds held only closed, {} only open (McNemar exact one-sided p = {:.2e})",
+            100.0 * c.difference,
+            c.z,
+            c.p_one_sided,
+            c.only_closed_held,
+            c.only_open_held,
+            c.mcnemar_p_one_sided
+        );
+    }
+    s
+}
+
+/// One point of a sweep of success rate against positioning error.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepPoint {
+    /// Per-finger positioning σ, mm.
+    pub finger_sigma_mm: f64,
+    /// Open or closed loop.
+    pub loop_mode: crate::trial::LoopMode,
+    /// Trials.
+    pub trials: usize,
+    /// Trials that held.
+    pub held: usize,
+    /// held / trials.
+    pub success_rate: f64,
+    /// 95 % Wilson interval.
+    pub ci95: (f64, f64),
+    /// Mean |tangential error| at touch and at the squeeze, mm.
+    pub mean_tangential_error_mm: (f64, f64),
+}
+
+/// Writes `sweep.csv` and `sweep.png` (success rate against σ, open and closed loop, with
+/// 95 % intervals) into `dir`.
+pub fn write_sweep(
+    dir: &Path,
+    title: &str,
+    points: &[SweepPoint],
+) -> Result<(std::path::PathBuf, std::path::PathBuf), ReportError> {
+    create_dir(dir)?;
+    let mut csv = String::from(
+        "finger_sigma_mm,loop,trials,held,success_rate,ci95_lo,ci95_hi,mean_tangential_error_before_mm,mean_tangential_error_after_mm\n",
+    );
+    for p in points {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4}",
+            p.finger_sigma_mm,
+            p.loop_mode.as_str(),
+            p.trials,
+            p.held,
+            p.success_rate,
+            p.ci95.0,
+            p.ci95.1,
+            p.mean_tangential_error_mm.0,
+            p.mean_tangential_error_mm.1
+        );
+    }
+    let csv_path = dir.join("sweep.csv");
+    write_text(&csv_path, &csv)?;
+    let png_path = dir.join("sweep.png");
+    plot::sweep_png(&png_path, title, points).map_err(|e| ReportError::Plot {
+        path: png_path.display().to_string(),
+        reason: e,
+    })?;
+    Ok((csv_path, png_path))
 }

@@ -130,6 +130,13 @@ impl PadRasterizer {
         }
     }
 
+    /// The pressure law's weight k·dⁿ at each tactel centre (row-major): the frame of a
+    /// fully covered pad before the force rescaling. Dividing a frame by it flat-fields the
+    /// dome of the compliant layer, leaving coverage times a common scale.
+    pub fn law_weights(&self) -> &[f64] {
+        &self.law_weight
+    }
+
     /// The per-tactel coverage of the last frame (fraction of each tactel inside the object).
     pub fn coverage(&self) -> &[f64] {
         &self.coverage

@@ -10,8 +10,9 @@
 use nalgebra::{Point2, Vector2};
 
 use super::outcome::{ApproachResult, Cause, Disturbance, DisturbanceResult, HoldReport};
-use crate::hand::{plan_approach, wrap_angle};
+use crate::hand::{FingerChain, JointAngles, plan_approach, wrap_angle};
 use crate::model::{FINGER_COUNT, GraspSpec, MAX_JOINTS, Model, Pose2};
+use crate::tactile::{TactileFrame, TactileSensor};
 use crate::world::World;
 
 /// The phase a step belongs to, for observers.
@@ -32,17 +33,34 @@ pub enum Phase {
 pub trait TrialObserver {
     /// Called after every physics step.
     fn on_step(&mut self, _world: &World, _phase: Phase) {}
+
+    /// The camera frame, the visual features and the grasp map, before the hand moves
+    /// (`model` carries this trial's camera).
+    fn on_camera_plan(&mut self, _model: &Model, _plan: &super::CameraPlan) {}
+
+    /// Called after every tactile–visual match of the closed loop.
+    fn on_match(&mut self, _snapshot: &super::closed_loop::MatchSnapshot<'_>) {}
 }
 
 /// The observer that observes nothing.
 pub struct NoObserver;
 impl TrialObserver for NoObserver {}
 
-/// One finger's planned contact in the world.
-#[derive(Debug, Clone, Copy)]
-struct PlannedContact {
-    tip_at_contact: Point2<f64>,
-    normal: Vector2<f64>,
+/// One finger's planned contact in the world: where the hand means to put its fingertip
+/// centre (one fingertip radius outside the contact point) and the inward normal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannedContact {
+    /// Fingertip centre at the contact, world, metres.
+    pub tip_at_contact: Point2<f64>,
+    /// Inward normal of the object's surface at the contact (unit), world.
+    pub normal: Vector2<f64>,
+}
+
+impl PlannedContact {
+    /// The contact point on the object's surface.
+    pub fn contact_point(&self, fingertip_radius_m: f64) -> Point2<f64> {
+        self.tip_at_contact + self.normal * fingertip_radius_m
+    }
 }
 
 struct Failure {
@@ -91,201 +109,502 @@ pub fn run_hold_test(
     }
 }
 
-/// Preshape, approach until touch, and squeeze. Returns the squeezed world, or the final
-/// report when the grasp could not be executed (unreachable, approach failed, physics).
+/// The contacts of `grasp` (object frame) in the world at the object's pose in `model`.
+pub fn planned_contacts(model: &Model, grasp: &GraspSpec) -> [PlannedContact; FINGER_COUNT] {
+    let r_tip = model.hand.model.fingertip_radius_m;
+    let pose = model.object.pose;
+    std::array::from_fn(|i| {
+        let c = &grasp.contacts[i];
+        let n = pose.transform_vector(c.normal);
+        PlannedContact {
+            tip_at_contact: pose.transform_point(c.point) - n * r_tip,
+            normal: n,
+        }
+    })
+}
+
+/// The squeeze's normal forces for `contacts` about the believed centre of mass `com`:
+/// the frictionless balance when one exists, else the planner's grip-force distribution
+/// (see the hold module docs), scaled so that the largest is the scene's squeeze force.
+pub fn squeeze_forces_for(
+    model: &Model,
+    contacts: &[PlannedContact; FINGER_COUNT],
+    com: Point2<f64>,
+) -> Vec<f64> {
+    squeeze_forces(
+        contacts,
+        com,
+        model.hand.model.fingertip_radius_m,
+        model.object.friction,
+    )
+    .iter()
+    .map(|x| x * model.trial.squeeze_force_n)
+    .collect()
+}
+
+/// Preshape, approach until touch, and squeeze, with ideal positioning and no correction.
+/// Returns the squeezed world, or the final report when the grasp could not be executed
+/// (unreachable, approach failed, physics).
 pub fn execute_grasp(
     model: &Model,
     grasp: &GraspSpec,
     observer: &mut dyn TrialObserver,
 ) -> Result<Grasped, Box<HoldReport>> {
-    let t = &model.trial;
-    let hand = &model.hand.model;
-    let r_tip = hand.fingertip_radius_m;
-    let obj_pose = model.object.pose;
-    let contacts: Vec<PlannedContact> = grasp
-        .contacts
-        .iter()
-        .map(|c| {
-            let p = obj_pose.transform_point(c.point);
-            let n = obj_pose.transform_vector(c.normal);
-            PlannedContact {
-                tip_at_contact: p - n * r_tip,
-                normal: n,
-            }
-        })
-        .collect();
+    let contacts = planned_contacts(model, grasp);
+    let forces = grasp.forces_n.clone().unwrap_or_else(|| {
+        squeeze_forces_for(model, &contacts, model.object.polygon_in_world().centroid())
+    });
+    let mut ex = Execution::start(model, contacts, [Vector2::zeros(); FINGER_COUNT])?;
+    ex.approach(observer)?;
+    ex.squeeze(&forces, observer)
+}
 
-    // Preshape and reachability of the whole approach segment, by IK.
-    let mut chains = Vec::with_capacity(FINGER_COUNT);
-    let mut preshape = [[0.0; MAX_JOINTS]; FINGER_COUNT];
-    let mut distal = [0.0; FINGER_COUNT];
-    for (i, finger) in hand.fingers.iter().enumerate() {
-        let chain = crate::hand::FingerChain::new(
-            finger,
-            &model.hand.palm_pose,
-            hand.max_approach_deviation_rad,
-        );
-        let c = contacts[i];
-        let plan = plan_approach(
-            &chain,
-            c.tip_at_contact,
-            c.normal,
-            t.approach_clearance_m,
-            t.approach_overtravel_m,
-        )
-        .map_err(|(what, e)| {
+/// One straight piece of a fingertip path (targets the hand believes in).
+#[derive(Debug, Clone, Copy)]
+struct Segment {
+    from: Point2<f64>,
+    to: Point2<f64>,
+    /// Stop at touch while on this segment.
+    guarded: bool,
+}
+
+/// A fingertip path: up to three segments, the last one guarded.
+#[derive(Debug, Clone, Copy)]
+struct FingerPath {
+    segments: [Segment; 3],
+    count: usize,
+}
+
+/// A grasp being executed: the world, the hand's commands and what it believes.
+///
+/// Every target is what the hand *believes* it commands; each fingertip physically lands
+/// at the target plus its (unknown to the hand) calibration offset.
+pub struct Execution<'m> {
+    model: &'m Model,
+    chains: Vec<FingerChain>,
+    /// The contacts the hand currently aims at (its belief), f1..f3.
+    targets: [PlannedContact; FINGER_COUNT],
+    offsets_m: [Vector2<f64>; FINGER_COUNT],
+    distal: [f64; FINGER_COUNT],
+    command: [JointAngles; FINGER_COUNT],
+    /// Where each fingertip centre is commanded now (believed), world.
+    commanded_tip: [Point2<f64>; FINGER_COUNT],
+    sensor: Option<TactileSensor>,
+    touch_frames: Vec<TactileFrame>,
+    /// The simulated world.
+    pub world: World,
+    /// What has been measured so far.
+    pub report: HoldReport,
+}
+
+impl<'m> Execution<'m> {
+    /// Plans the preshape of every finger (IK, a clearance behind its contact, and the
+    /// reachability of its whole approach line) and builds the world with the fingers
+    /// there. `model` holds the true object pose; `targets` are the believed contacts;
+    /// finger i physically lands `offsets_m[i]` from where the hand believes it is.
+    pub fn start(
+        model: &'m Model,
+        targets: [PlannedContact; FINGER_COUNT],
+        offsets_m: [Vector2<f64>; FINGER_COUNT],
+    ) -> Result<Self, Box<HoldReport>> {
+        let t = &model.trial;
+        let hand = &model.hand.model;
+        let mut chains = Vec::with_capacity(FINGER_COUNT);
+        let mut preshape = [[0.0; MAX_JOINTS]; FINGER_COUNT];
+        let mut distal = [0.0; FINGER_COUNT];
+        for (i, finger) in hand.fingers.iter().enumerate() {
+            let chain = FingerChain::new(
+                finger,
+                &model.hand.palm_pose,
+                hand.max_approach_deviation_rad,
+            );
+            let c = targets[i];
+            let plan = plan_approach(
+                &chain,
+                c.tip_at_contact + offsets_m[i],
+                c.normal,
+                t.approach_clearance_m,
+                t.approach_overtravel_m,
+            )
+            .map_err(|(what, e)| {
+                Box::new(HoldReport::early(
+                    Cause::Unreachable,
+                    format!("{} {what}: {e}", finger.name),
+                ))
+            })?;
+            preshape[i] = plan.preshape.angles;
+            distal[i] = plan.preshape.distal_angle_rad;
+            chains.push(chain);
+        }
+        let world = World::build(model, &preshape).map_err(|e| {
             Box::new(HoldReport::early(
-                Cause::Unreachable,
-                format!("{} {what}: {e}", finger.name),
+                Cause::PhysicsError,
+                format!("world: {e}"),
             ))
         })?;
-        let sol = plan.preshape;
-        preshape[i] = sol.angles;
-        distal[i] = sol.distal_angle_rad;
-        chains.push(chain);
+        let commanded_tip =
+            std::array::from_fn(|i| targets[i].tip_at_contact - targets[i].normal * t.approach_clearance_m);
+        let mut report = HoldReport::early(Cause::Held, String::new());
+        report.approach = (0..FINGER_COUNT)
+            .map(|_| ApproachResult {
+                touched: false,
+                travel_mm: 0.0,
+                touch_time_s: None,
+            })
+            .collect();
+        Ok(Self {
+            model,
+            chains,
+            targets,
+            offsets_m,
+            distal,
+            command: preshape,
+            commanded_tip,
+            sensor: None,
+            touch_frames: Vec::new(),
+            world,
+            report,
+        })
     }
 
-    let mut world = World::build(model, &preshape).map_err(|e| {
-        Box::new(HoldReport::early(
-            Cause::PhysicsError,
-            format!("world: {e}"),
-        ))
-    })?;
-    let dt = world.dt_s();
-    let forces: Vec<f64> = grasp.forces_n.clone().unwrap_or_else(|| {
-        let com = model.object.polygon_in_world().centroid();
-        squeeze_forces(&contacts, com, r_tip, model.object.friction)
-            .iter()
-            .map(|x| x * t.squeeze_force_n)
-            .collect()
-    });
-
-    let mut report = HoldReport::early(Cause::Held, String::new());
-    report.squeeze_force_n = forces.clone();
-
-    macro_rules! step_or_fail {
-        ($phase:expr) => {{
-            world.step();
-            observer.on_step(&world, $phase);
-            if let Some(f) = physics_error(&world, t.max_speed_m_s) {
-                return Err(Box::new(finish(report, &world, None, f)));
-            }
-        }};
+    /// The contacts the hand currently aims at (believed), f1..f3.
+    pub fn targets(&self) -> &[PlannedContact; FINGER_COUNT] {
+        &self.targets
     }
 
-    // Approach: all fingers advance together; each stops at its own touch.
-    let travel_max = t.approach_clearance_m + t.approach_overtravel_m;
-    let mut command = preshape;
-    let mut touched_at: [Option<f64>; FINGER_COUNT] = [None; FINGER_COUNT];
-    let mut travel = [0.0f64; FINGER_COUNT];
-    // Time for the servos to catch up with the end of the commanded path.
-    let servo_slack_s = 0.15;
-    let approach_steps = ((travel_max / t.approach_speed_m_s + servo_slack_s) / dt).ceil() as u64;
-    for _ in 0..approach_steps {
+    /// The fingertip centre the hand believes it commands, f1..f3 (world).
+    pub fn commanded_tip(&self, finger: usize) -> Point2<f64> {
+        self.commanded_tip[finger]
+    }
+
+    /// The calibration offset of a finger (simulation truth, unknown to the hand).
+    pub fn offset_m(&self, finger: usize) -> Vector2<f64> {
+        self.offsets_m[finger]
+    }
+
+    fn fail(&mut self, f: Failure) -> Box<HoldReport> {
+        let report = std::mem::replace(
+            &mut self.report,
+            HoldReport::early(Cause::Held, String::new()),
+        );
+        Box::new(finish(report, &self.world, None, f))
+    }
+
+    fn step(&mut self, phase: Phase, observer: &mut dyn TrialObserver) -> Result<(), Box<HoldReport>> {
+        self.world.step();
+        observer.on_step(&self.world, phase);
+        match physics_error(&self.world, self.model.trial.max_speed_m_s) {
+            Some(f) => Err(self.fail(f)),
+            None => Ok(()),
+        }
+    }
+
+    /// The first approach: every finger advances along its inward normal from the
+    /// preshape until it touches (contact force ≥ the scene's threshold).
+    pub fn approach(&mut self, observer: &mut dyn TrialObserver) -> Result<(), Box<HoldReport>> {
+        let t = &self.model.trial;
+        let paths: [Option<FingerPath>; FINGER_COUNT] = std::array::from_fn(|i| {
+            let c = self.targets[i];
+            let from = c.tip_at_contact - c.normal * t.approach_clearance_m;
+            let guarded = Segment {
+                from,
+                to: c.tip_at_contact + c.normal * t.approach_overtravel_m,
+                guarded: true,
+            };
+            Some(FingerPath {
+                segments: [guarded; 3],
+                count: 1,
+            })
+        });
+        self.follow(paths, true, observer).map(|_| ())
+    }
+
+    /// Moves the fingers that are given a target to the point `back_m` behind it along its
+    /// normal, then advances them until touch. Fingers without a target hold still.
+    /// Returns which fingers touched; a finger that misses fails the trial only when
+    /// `required` (a probe that misses is information, not a failure).
+    pub fn move_to_touch(
+        &mut self,
+        new_targets: [Option<PlannedContact>; FINGER_COUNT],
+        back_m: f64,
+        required: bool,
+        observer: &mut dyn TrialObserver,
+    ) -> Result<[bool; FINGER_COUNT], Box<HoldReport>> {
+        let t = &self.model.trial;
+        let mut paths: [Option<FingerPath>; FINGER_COUNT] = [None; FINGER_COUNT];
         for i in 0..FINGER_COUNT {
-            if touched_at[i].is_some() {
+            let Some(c) = new_targets[i] else { continue };
+            let now = self.commanded_tip[i];
+            let start = c.tip_at_contact - c.normal * back_m;
+            // First back out along the normal to the start's level (a finger that went
+            // past a vertex is beside the object), then across, then in.
+            let out = now - c.normal * (now - start).dot(&c.normal).max(0.0);
+            let seg = |from, to, guarded| Segment { from, to, guarded };
+            paths[i] = Some(FingerPath {
+                // The legs across and in stop at a touch: an unexpected contact on the way
+                // is a touch too.
+                segments: [
+                    seg(now, out, false),
+                    seg(out, start, true),
+                    seg(start, c.tip_at_contact + c.normal * t.approach_overtravel_m, true),
+                ],
+                count: 3,
+            });
+            self.targets[i] = c;
+        }
+        self.follow(paths, required, observer)
+    }
+
+    /// Backs the fingers in `mask` off the surface by `distance_m` along their normals, so
+    /// that they stop pushing the object while others move.
+    pub fn back_off(
+        &mut self,
+        mask: [bool; FINGER_COUNT],
+        distance_m: f64,
+        observer: &mut dyn TrialObserver,
+    ) -> Result<(), Box<HoldReport>> {
+        let paths: [Option<FingerPath>; FINGER_COUNT] = std::array::from_fn(|i| {
+            mask[i].then(|| {
+                let now = self.commanded_tip[i];
+                let seg = Segment {
+                    from: now,
+                    to: now - self.targets[i].normal * distance_m,
+                    guarded: false,
+                };
+                FingerPath {
+                    segments: [seg; 3],
+                    count: 1,
+                }
+            })
+        });
+        self.follow(paths, false, observer).map(|_| ())
+    }
+
+    /// Attaches a tactile sensor: from now on every touch is sampled at the step it is
+    /// detected ([`Self::touch_frame`]).
+    pub fn attach_sensor(&mut self, sensor: TactileSensor) {
+        self.touch_frames = (0..FINGER_COUNT)
+            .map(|_| TactileFrame::zeros(sensor.model()))
+            .collect();
+        self.sensor = Some(sensor);
+    }
+
+    /// Where the finger last touched, as the believed fingertip centre (the hand's
+    /// kinematics at the touch).
+    pub fn touched_tip(&self, finger: usize) -> Point2<f64> {
+        self.commanded_tip[finger]
+    }
+
+    /// The tactile frame of a finger's last touch (all zero before one).
+    pub fn touch_frame(&self, finger: usize) -> Option<&TactileFrame> {
+        self.touch_frames.get(finger)
+    }
+
+    /// Drives the fingers along their paths at the approach speed; a finger on its guarded
+    /// segment stops where it touches.
+    fn follow(
+        &mut self,
+        paths: [Option<FingerPath>; FINGER_COUNT],
+        required: bool,
+        observer: &mut dyn TrialObserver,
+    ) -> Result<[bool; FINGER_COUNT], Box<HoldReport>> {
+        let t = &self.model.trial;
+        let dt = self.world.dt_s();
+        let step_m = t.approach_speed_m_s * dt;
+        // Time for the servos to catch up with the end of the commanded path.
+        let servo_slack_s = 0.15;
+        let mut seg = [0usize; FINGER_COUNT];
+        let mut along = [0.0f64; FINGER_COUNT];
+        let mut guarded_travel = [0.0f64; FINGER_COUNT];
+        let mut done: [bool; FINGER_COUNT] = std::array::from_fn(|i| paths[i].is_none());
+        let mut slack = [0.0f64; FINGER_COUNT];
+        let mut touched_at: [Option<f64>; FINGER_COUNT] = [None; FINGER_COUNT];
+        let mut longest = 0.0f64;
+        for p in paths.iter().flatten() {
+            let len: f64 = p.segments[..p.count].iter().map(|s| (s.to - s.from).norm()).sum();
+            longest = longest.max(len);
+        }
+        let max_steps = ((longest / t.approach_speed_m_s + servo_slack_s) / dt).ceil() as u64 + 1;
+        for _ in 0..max_steps {
+            if done.iter().all(|&d| d) {
+                break;
+            }
+            for i in 0..FINGER_COUNT {
+                let Some(path) = &paths[i] else { continue };
+                if done[i] {
+                    continue;
+                }
+                // Advance along the path by one step's travel.
+                let mut left = step_m;
+                while seg[i] < path.count {
+                    let s = path.segments[seg[i]];
+                    let len = (s.to - s.from).norm();
+                    let take = left.min(len - along[i]);
+                    along[i] += take;
+                    if s.guarded {
+                        guarded_travel[i] += take;
+                    }
+                    left -= take;
+                    if along[i] < len - 1e-12 || seg[i] + 1 == path.count {
+                        break;
+                    }
+                    seg[i] += 1;
+                    along[i] = 0.0;
+                }
+                let s = path.segments[seg[i]];
+                let len = (s.to - s.from).norm().max(1e-12);
+                let target = s.from + (s.to - s.from) * (along[i] / len).min(1.0);
+                if seg[i] + 1 == path.count && along[i] >= len - 1e-12 {
+                    slack[i] += dt;
+                }
+                match self.chains[i].inverse_at_distal_angle(
+                    target + self.offsets_m[i],
+                    self.distal[i],
+                    &self.command[i],
+                ) {
+                    Ok(sol) => {
+                        self.command[i] = sol.angles;
+                        self.commanded_tip[i] = target;
+                    }
+                    Err(_) if !required => {
+                        // A probe the finger cannot reach: it stops where it is.
+                        done[i] = true;
+                        continue;
+                    }
+                    Err(e) => {
+                        let name = self.model.hand.model.fingers[i].name.clone();
+                        return Err(self.fail(Failure {
+                            cause: Cause::Unreachable,
+                            detail: format!("{name} approach path: {e}"),
+                        }));
+                    }
+                }
+                self.world.set_joint_targets(i, &self.command[i]);
+            }
+            self.step(Phase::Approach, observer)?;
+            for i in 0..FINGER_COUNT {
+                let Some(path) = &paths[i] else { continue };
+                if done[i] {
+                    continue;
+                }
+                let on_guard = path.segments[seg[i]].guarded;
+                if on_guard && self.world.tip_contact(i).normal_force_n >= t.contact_force_n {
+                    touched_at[i] = Some(self.world.time_s);
+                    done[i] = true;
+                    // Stop where the finger is (its joint sensors), not where the command
+                    // had run ahead to: holding the lead would keep pushing the object
+                    // (measured: 0.4 N for as long as the other fingers travel).
+                    self.command[i] = self.world.joint_angles(i);
+                    self.world.set_joint_targets(i, &self.command[i]);
+                    self.commanded_tip[i] = self.world.tip_in_world(i) - self.offsets_m[i];
+                    if let Some(sensor) = &mut self.sensor {
+                        sensor.sample_now(&self.world);
+                        self.touch_frames[i].copy_from(&sensor.frames()[i]);
+                    }
+                } else if slack[i] > servo_slack_s {
+                    done[i] = true;
+                }
+            }
+        }
+        let guarded = |p: &FingerPath| p.segments[..p.count].iter().any(|s| s.guarded);
+        for i in 0..FINGER_COUNT {
+            if !paths[i].as_ref().is_some_and(guarded) {
                 continue;
             }
-            let s = (travel[i] + t.approach_speed_m_s * dt).min(travel_max);
-            let c = contacts[i];
-            let target = c.tip_at_contact - c.normal * (t.approach_clearance_m - s);
-            match chains[i].inverse_at_distal_angle(target, distal[i], &command[i]) {
-                Ok(sol) => {
-                    command[i] = sol.angles;
-                    travel[i] = s;
-                }
-                Err(e) => {
-                    let f = Failure {
-                        cause: Cause::Unreachable,
-                        detail: format!("{} approach path: {e}", hand.fingers[i].name),
-                    };
-                    return Err(Box::new(finish(report, &world, None, f)));
-                }
-            }
-            world.set_joint_targets(i, &command[i]);
+            self.report.approach[i] = ApproachResult {
+                touched: touched_at[i].is_some(),
+                travel_mm: guarded_travel[i] * 1e3,
+                touch_time_s: touched_at[i],
+            };
         }
-        step_or_fail!(Phase::Approach);
-        for (i, touched) in touched_at.iter_mut().enumerate() {
-            if touched.is_none() && world.tip_contact(i).normal_force_n >= t.contact_force_n {
-                *touched = Some(world.time_s);
-            }
+        let touched = touched_at.map(|t| t.is_some());
+        if !required {
+            return Ok(touched);
         }
-        if touched_at.iter().all(Option::is_some) {
-            break;
+        if let Some(i) = (0..FINGER_COUNT)
+            .find(|&i| paths[i].as_ref().is_some_and(guarded) && touched_at[i].is_none())
+        {
+            let f = Failure {
+                cause: Cause::ApproachFailed,
+                detail: format!(
+                    "{} travelled {:.1} mm without touching the object",
+                    self.model.hand.model.fingers[i].name,
+                    guarded_travel[i] * 1e3
+                ),
+            };
+            return Err(self.fail(f));
         }
-    }
-    report.approach = (0..FINGER_COUNT)
-        .map(|i| ApproachResult {
-            touched: touched_at[i].is_some(),
-            travel_mm: travel[i] * 1e3,
-            touch_time_s: touched_at[i],
-        })
-        .collect();
-    if let Some(i) = touched_at.iter().position(Option::is_none) {
-        let f = Failure {
-            cause: Cause::ApproachFailed,
-            detail: format!(
-                "{} travelled {:.1} mm without touching the object",
-                hand.fingers[i].name,
-                travel[i] * 1e3
-            ),
-        };
-        return Err(Box::new(finish(report, &world, None, f)));
+        Ok(touched)
     }
 
-    // Squeeze. The servo target is offset along the impedance direction K⁻¹ Jᵀ n by a
-    // force command u_i: a blocked fingertip then pushes with u_i at static equilibrium of
-    // an ideal servo. rapier's iterative joint solver makes the servo softer than its
-    // nominal gain, so an integral loop on the measured contact force (the fingertip's
-    // force sensing) corrects u_i until the contact force reaches its target; the targets
-    // are then frozen for the hold test (pure impedance).
-    let k = hand.motor.stiffness_nm_per_rad;
-    let mut q_touch = [[0.0; MAX_JOINTS]; FINGER_COUNT];
-    for (i, q) in q_touch.iter_mut().enumerate() {
-        *q = world.joint_angles(i);
-    }
-    let ramp_steps = (t.squeeze_ramp_s / dt).ceil().max(1.0) as u64;
-    let hold_steps = (t.squeeze_hold_s / dt).ceil() as u64;
-    // Force command per finger, a 2-D vector in the world: the loop drives the measured
-    // contact force (normal and friction) to the planned normal force, so servo
-    // anisotropy does not turn into a sideways push.
-    let mut command = [Vector2::zeros(); FINGER_COUNT];
-    let max_force = forces.iter().cloned().fold(0.0, f64::max);
-    // Integral gain of the force loop, 1/s: settles within ~0.1 s, well inside the hold.
-    let force_gain_per_s = 50.0;
-    let mut targets = q_touch;
-    for s in 0..(ramp_steps + hold_steps) {
-        let a = ((s + 1) as f64 / ramp_steps as f64).min(1.0);
-        for i in 0..FINGER_COUNT {
-            let n = contacts[i].normal;
-            let want = n * (a * forces[i]);
-            let got = world.tip_contact(i).force_on_object_n;
-            // Feed-forward of the ramp plus the integral of the force error.
-            let ff = if s < ramp_steps {
-                forces[i] / ramp_steps as f64
-            } else {
-                0.0
-            };
-            let mut u = command[i] + n * ff + (want - got) * (force_gain_per_s * dt);
-            // Bounded by the largest squeeze force, not this finger's own (possibly small)
-            // target: a finger that lost touch must be able to close the gap.
-            let limit = 5.0 * max_force;
-            if u.norm() > limit {
-                u *= limit / u.norm();
-            }
-            command[i] = u;
-            let tau = chains[i].torques_for_force(&q_touch[i], u);
-            for j in 0..chains[i].n {
-                targets[i][j] = q_touch[i][j] + tau[j] / k;
-            }
-            world.set_joint_targets(i, &targets[i]);
+    /// Squeezes with normal forces `forces_n` (f1..f3) along the targets' normals.
+    ///
+    /// The servo target is offset along the impedance direction K⁻¹ Jᵀ n by a force
+    /// command u_i: a blocked fingertip then pushes with u_i at static equilibrium of an
+    /// ideal servo. rapier's iterative joint solver makes the servo softer than its nominal
+    /// gain, so an integral loop on the measured contact force (the fingertip's force
+    /// sensing) corrects u_i until the contact force reaches its target; the targets are
+    /// then frozen for the hold test (pure impedance).
+    pub fn squeeze(
+        mut self,
+        forces_n: &[f64],
+        observer: &mut dyn TrialObserver,
+    ) -> Result<Grasped, Box<HoldReport>> {
+        let t = &self.model.trial;
+        let hand = &self.model.hand.model;
+        let dt = self.world.dt_s();
+        self.report.squeeze_force_n = forces_n.to_vec();
+        let k = hand.motor.stiffness_nm_per_rad;
+        let mut q_touch = [[0.0; MAX_JOINTS]; FINGER_COUNT];
+        for (i, q) in q_touch.iter_mut().enumerate() {
+            *q = self.world.joint_angles(i);
         }
-        step_or_fail!(Phase::Squeeze);
+        let ramp_steps = (t.squeeze_ramp_s / dt).ceil().max(1.0) as u64;
+        let hold_steps = (t.squeeze_hold_s / dt).ceil() as u64;
+        // Force command per finger, a 2-D vector in the world: the loop drives the measured
+        // contact force (normal and friction) to the planned normal force, so servo
+        // anisotropy does not turn into a sideways push.
+        let mut command = [Vector2::zeros(); FINGER_COUNT];
+        let max_force = forces_n.iter().cloned().fold(0.0, f64::max);
+        // Integral gain of the force loop, 1/s: settles within ~0.1 s, well inside the hold.
+        let force_gain_per_s = 50.0;
+        let mut targets = q_touch;
+        for s in 0..(ramp_steps + hold_steps) {
+            let a = ((s + 1) as f64 / ramp_steps as f64).min(1.0);
+            for i in 0..FINGER_COUNT {
+                let n = self.targets[i].normal;
+                let want = n * (a * forces_n[i]);
+                let got = self.world.tip_contact(i).force_on_object_n;
+                // Feed-forward of the ramp plus the integral of the force error.
+                let ff = if s < ramp_steps {
+                    forces_n[i] / ramp_steps as f64
+                } else {
+                    0.0
+                };
+                let mut u = command[i] + n * ff + (want - got) * (force_gain_per_s * dt);
+                // Bounded by the largest squeeze force, not this finger's own (possibly
+                // small) target: a finger that lost touch must be able to close the gap.
+                let limit = 5.0 * max_force;
+                if u.norm() > limit {
+                    u *= limit / u.norm();
+                }
+                command[i] = u;
+                let tau = self.chains[i].torques_for_force(&q_touch[i], u);
+                for j in 0..self.chains[i].n {
+                    targets[i][j] = q_touch[i][j] + tau[j] / k;
+                }
+                self.world.set_joint_targets(i, &targets[i]);
+            }
+            self.step(Phase::Squeeze, observer)?;
+        }
+        self.report.contact_force_n = (0..FINGER_COUNT)
+            .map(|i| self.world.tip_contact(i).normal_force_n)
+            .collect();
+        Ok(Grasped {
+            world: self.world,
+            report: self.report,
+        })
     }
-    report.contact_force_n = (0..FINGER_COUNT)
-        .map(|i| world.tip_contact(i).normal_force_n)
-        .collect();
-    Ok(Grasped { world, report })
 }
 
 /// Lift (remove the support), settle, and run the disturbance protocol.

@@ -91,6 +91,9 @@ pub struct World {
     pub steps: u64,
     motor_stiffness: f32,
     motor_damping: f32,
+    /// The table's Coulomb friction on the object (a velocity motor to a fixed body),
+    /// removed at the lift.
+    table_friction: Option<ImpulseJointHandle>,
 }
 
 pub(crate) fn v2(v: Vector2<f64>) -> Vector {
@@ -268,6 +271,38 @@ impl World {
             });
             chains.push(chain);
         }
+
+        // The table: Coulomb friction on the object while it rests on it, as velocity
+        // motors (target 0, force-limited) of a free joint to a fixed body, so that the
+        // solver treats it like contact friction: pushes below μ m g do not move the
+        // object at all. Per axis limits make the friction region a square of half-width
+        // μ m g (up to √2 larger diagonally). The torque limit μ m g r uses r = 0.94 k
+        // (k the radius of gyration; the mean distance from the centre for a disc).
+        let table_friction = (t.support_friction > 0.0).then(|| {
+            let ground = physics.bodies.insert(RigidBodyBuilder::fixed().build());
+            let com_local = poly.centroid();
+            let com_world = op.transform_point(com_local);
+            let g = 9.81;
+            let max_force = (t.support_friction * model.object.mass_kg * g) as f32;
+            let k = (poly.polar_moment_about_centroid_m4() / poly.area_m2()).sqrt();
+            let max_torque = max_force * (0.94 * k) as f32;
+            // A velocity motor's damping sets its softness (rapier's CFM is 1 / (dt · d)):
+            // 1e4 / dt makes it a near-rigid lock within its force limit.
+            let factor = (1e4 / t.dt_s) as f32;
+            let joint = GenericJointBuilder::new(JointAxesMask::empty())
+                .local_anchor1(p2(com_world))
+                .local_anchor2(p2(com_local))
+                .motor_velocity(JointAxis::LinX, 0.0, factor)
+                .motor_velocity(JointAxis::LinY, 0.0, factor)
+                .motor_velocity(JointAxis::AngX, 0.0, factor)
+                .motor_max_force(JointAxis::LinX, max_force)
+                .motor_max_force(JointAxis::LinY, max_force)
+                .motor_max_force(JointAxis::AngX, max_torque)
+                .build();
+            physics
+                .impulse_joints
+                .insert(ground, object_body, joint, true)
+        });
         Ok(Self {
             physics,
             object_body,
@@ -279,6 +314,7 @@ impl World {
             steps: 0,
             motor_stiffness: motor.stiffness_nm_per_rad as f32,
             motor_damping: motor.damping_nms_per_rad as f32,
+            table_friction,
         })
     }
 
@@ -379,11 +415,18 @@ impl World {
         }
     }
 
-    /// Turns the table support (velocity damping on the object) on or off.
+    /// Sets the table support's velocity damping on the object; zero damping also lifts
+    /// the object off the table (its friction is removed for good).
     pub fn set_support(&mut self, linear_per_s: f64, angular_per_s: f64) {
         let rb = &mut self.physics.bodies[self.object_body];
         rb.set_linear_damping(linear_per_s as f32);
         rb.set_angular_damping(angular_per_s as f32);
+        if linear_per_s == 0.0
+            && angular_per_s == 0.0
+            && let Some(h) = self.table_friction.take()
+        {
+            self.physics.impulse_joints.remove(h, true);
+        }
     }
 
     /// Applies a constant external wrench at the object's centre of mass until changed.

@@ -1,0 +1,102 @@
+//! The sweep plot (plotters, bitmap backend): success rate against positioning σ.
+//!
+//! Text is drawn with DejaVu Sans (assets/fonts, its licence beside it), embedded in the
+//! binary so that a headless machine without system fonts still draws labels.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::prelude::*;
+
+use super::SweepPoint;
+use crate::trial::LoopMode;
+
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+fn register_font() -> Result<(), String> {
+    let mut result = Ok(());
+    REGISTER.call_once(|| {
+        result = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+            .map_err(|_| "the embedded font does not parse".to_string());
+    });
+    result
+}
+
+/// Draws `points` (both loop modes) into a PNG at `path`.
+pub(super) fn sweep_png(path: &Path, title: &str, points: &[SweepPoint]) -> Result<(), String> {
+    register_font()?;
+    let root = BitMapBackend::new(path, (800, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let max_sigma = points
+        .iter()
+        .map(|p| p.finger_sigma_mm)
+        .fold(0.0f64, f64::max)
+        .max(1.0);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(64)
+        .build_cartesian_2d(-0.2..max_sigma + 0.2, 0.0..1.02)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("per-finger positioning error σ [mm]")
+        .y_desc("grasps held (95 % Wilson interval)")
+        .y_label_formatter(&|y| format!("{:.0} %", y * 100.0))
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (mode, colour, label) in [
+        (LoopMode::Open, RGBColor(200, 60, 40), "open loop"),
+        (LoopMode::Closed, RGBColor(30, 90, 200), "closed loop (tactile correction)"),
+    ] {
+        let mut series: Vec<&SweepPoint> = points.iter().filter(|p| p.loop_mode == mode).collect();
+        if series.is_empty() {
+            continue;
+        }
+        series.sort_by(|a, b| a.finger_sigma_mm.total_cmp(&b.finger_sigma_mm));
+        // Offset the two series a little so their whiskers do not overlap.
+        let dx = if mode == LoopMode::Open { -0.04 } else { 0.04 } * max_sigma / 6.0;
+        chart
+            .draw_series(LineSeries::new(
+                series.iter().map(|p| (p.finger_sigma_mm + dx, p.success_rate)),
+                colour.stroke_width(2),
+            ))
+            .map_err(|e| e.to_string())?
+            .label(label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2))
+            });
+        chart
+            .draw_series(series.iter().map(|p| {
+                ErrorBar::new_vertical(
+                    p.finger_sigma_mm + dx,
+                    p.ci95.0,
+                    p.success_rate,
+                    p.ci95.1,
+                    colour.filled(),
+                    8,
+                )
+            }))
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(
+                series
+                    .iter()
+                    .map(|p| Circle::new((p.finger_sigma_mm + dx, p.success_rate), 4, colour.filled())),
+            )
+            .map_err(|e| e.to_string())?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
