@@ -29,7 +29,8 @@ noise_sigma_grey = 8.0
     assert_eq!(csv.lines().count(), 1 + seeds.len());
     let s = summarise(&par);
     assert_eq!(s.trials, 6);
-    assert!(s.ci95.0 <= s.success_rate && s.success_rate <= s.ci95.1);
+    let m = &s.modes[0];
+    assert!(m.ci95.0 <= m.success_rate && m.success_rate <= m.ci95.1);
 }
 
 #[test]
@@ -58,6 +59,6 @@ asset = "../assets/hands/three_finger.toml"
         }
     }
     let s = summarise(&entries);
-    assert_eq!(s.causes.get("error"), Some(&2));
+    assert_eq!(s.modes[0].causes.get("error"), Some(&2));
     assert!(trials_csv(&entries).contains(",error,"));
 }

@@ -138,8 +138,6 @@ fn default_scene_recording_has_every_stage_and_spans_the_trial() {
         "planner/grasps/g0/cones",
         "planner/grasps/g0/focus",
         "planner/grasps/g0/ball",
-        "planner/executed/contacts",
-        "planner/executed/cones",
         "trial/summary",
     ] {
         assert!(
@@ -147,6 +145,38 @@ fn default_scene_recording_has_every_stage_and_spans_the_trial() {
             "{path} missing; have {:?}",
             contents.rows.keys().collect::<Vec<_>>()
         );
+    }
+
+    // The closed loop: every touch of every finger is a match (reference, window, cost
+    // surface, motion vector), its G_e is coded (error, DCT coefficients, reconstruction),
+    // and the positioning error is plotted before and after the correction.
+    let touches: Vec<usize> = result.positioning.iter().map(|p| p.steps.len()).collect();
+    assert_eq!(touches.len(), 3, "the default trial is closed loop and every finger touched");
+    for (i, f) in ["f1", "f2", "f3"].iter().enumerate() {
+        for what in [
+            "matcher/{f}/reference",
+            "matcher/{f}/window",
+            "matcher/{f}/window/motion",
+            "matcher/{f}/window/block",
+            "matcher/{f}/cost",
+            "matcher/{f}/mad",
+            "coding/{f}/error",
+            "coding/{f}/dct",
+            "coding/{f}/reconstruction",
+            "coding/{f}/bits",
+            "trial/positioning/{f}/estimated_tangential_mm",
+        ] {
+            let path = what.replace("{f}", f);
+            let n = contents.rows.get(&path).copied().unwrap_or(0);
+            assert!(
+                n >= touches[i],
+                "{path}: {n} rows for {} touches; have {:?}",
+                touches[i],
+                contents.rows.keys().collect::<Vec<_>>()
+            );
+        }
+        let path = format!("trial/positioning/{f}/true_tangential_mm");
+        assert_eq!(contents.rows.get(&path).copied().unwrap_or(0), 2, "{path}: before and after");
     }
 
     // The timelines span the trial: from t = 0 (the camera frame) to the last step.

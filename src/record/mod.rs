@@ -49,7 +49,7 @@ use nalgebra::{Point2, Vector2};
 use rerun::RecordingStream;
 
 use crate::model::{FINGER_COUNT, Model};
-use crate::trial::{CameraPlan, NoObserver, Phase, TrialError, TrialObserver, TrialResult};
+use crate::trial::{MatchSnapshot, CameraPlan, NoObserver, Phase, TrialError, TrialObserver, TrialResult};
 use crate::world::World;
 
 /// Length of a force arrow per newton, metres (4 N → 20 mm, half the default box).
@@ -168,6 +168,8 @@ pub struct RerunRecorder {
     tactile: Option<crate::tactile::TactileSensor>,
     /// Scratch for one tactile image (grey levels), reused.
     tactile_pixels: Vec<u8>,
+    /// The last physics step seen (matches are logged between steps).
+    last_step: u64,
 }
 
 /// World point (metres, y up) to the viewer's 2D space (metres, y down).
@@ -240,6 +242,7 @@ impl RerunRecorder {
             // validates it when loading, so this is not expected).
             tactile: crate::tactile::TactileSensor::from_model(model).ok(),
             tactile_pixels: Vec::new(),
+            last_step: 0,
         };
         r.log_styles()?;
         Ok(r)
@@ -730,7 +733,112 @@ impl RerunRecorder {
         Ok(())
     }
 
+    /// One tactile–visual match: the tactile reference, the camera window with the motion
+    /// vector, the MAD cost surface, G_e, its quantized DCT coefficients and its decoded
+    /// reconstruction, and the match's figures as scalars.
+    fn log_match(&mut self, m: &MatchSnapshot<'_>) -> rerun::RecordingStreamResult<()> {
+        self.set_time(m.time_s, self.last_step);
+        let rec = &self.rec;
+        let f = FINGER_PATHS[m.finger.min(FINGER_COUNT - 1)];
+        let (n, w) = (m.block_px as u32, m.window_px as u32);
+        rec.log(
+            format!("matcher/{f}/reference"),
+            &rerun::Image::from_l8(m.reference.to_vec(), [n, n]),
+        )?;
+        rec.log(
+            format!("matcher/{f}/window"),
+            &rerun::Image::from_l8(m.window.to_vec(), [w, w]),
+        )?;
+        // The motion vector in window pixels, from the window centre, and the matched block.
+        let c = 0.5 * w as f32;
+        let p = (w - n) as f32 * 0.5;
+        let (dx, dy) = (m.matched.motion_px[0] as f32, m.matched.motion_px[1] as f32);
+        rec.log(
+            format!("matcher/{f}/window/motion"),
+            &rerun::Arrows2D::from_vectors([[dx, dy]])
+                .with_origins([[c, c]])
+                .with_colors([color([255, 60, 60])]),
+        )?;
+        rec.log(
+            format!("matcher/{f}/window/block"),
+            &rerun::Boxes2D::from_mins_and_sizes([[p + dx, p + dy]], [[n as f32, n as f32]])
+                .with_colors([color([255, 60, 60])]),
+        )?;
+        // The SAD surface as an image, darkest at the minimum.
+        let side = (m.costs.len() as f64).sqrt().round() as u32;
+        if side > 0 && (side * side) as usize == m.costs.len() {
+            let (lo, hi) = m
+                .costs
+                .iter()
+                .fold((u32::MAX, 0u32), |(lo, hi), &c| (lo.min(c), hi.max(c)));
+            let span = (hi - lo).max(1) as f64;
+            let px: Vec<u8> = m
+                .costs
+                .iter()
+                .map(|&c| (255.0 * (c - lo) as f64 / span).round() as u8)
+                .collect();
+            rec.log(format!("matcher/{f}/cost"), &rerun::Image::from_l8(px, [side, side]))?;
+        }
+        rec.log(format!("matcher/{f}/mad"), &rerun::Scalars::single(m.matched.mad))?;
+        rec.log(
+            format!("matcher/{f}/motion_px"),
+            &rerun::Scalars::new([m.matched.motion_px[0], m.matched.motion_px[1]]),
+        )?;
+        let offset = |v: &[i16]| -> Vec<u8> {
+            v.iter().map(|&e| (e as i32 + 128).clamp(0, 255) as u8).collect()
+        };
+        rec.log(
+            format!("coding/{f}/error"),
+            &rerun::Image::from_l8(offset(m.error), [n, n]),
+        )?;
+        rec.log(
+            format!("coding/{f}/reconstruction"),
+            &rerun::Image::from_l8(offset(m.reconstruction), [n, n]),
+        )?;
+        // The quantized coefficients of each 8x8 block, laid out as the blocks are (zig-zag
+        // order undone), |c| scaled so the largest is white.
+        let blocks = n.div_ceil(8);
+        let side = blocks * 8;
+        let zigzag = crate::coding::ZIGZAG;
+        let peak = m.dct_coefficients.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0).max(1);
+        let mut px = vec![0u8; (side * side) as usize];
+        for (k, block) in m.dct_coefficients.chunks_exact(64).enumerate() {
+            let (bx, by) = (k as u32 % blocks, k as u32 / blocks);
+            for (z, &c) in block.iter().enumerate() {
+                let natural = zigzag[z] as u32;
+                let (x, y) = (bx * 8 + natural % 8, by * 8 + natural / 8);
+                px[(y * side + x) as usize] =
+                    (255.0 * c.unsigned_abs() as f64 / peak as f64).round() as u8;
+            }
+        }
+        rec.log(format!("coding/{f}/dct"), &rerun::Image::from_l8(px, [side, side]))?;
+        rec.log(
+            format!("coding/{f}/bits"),
+            &rerun::Scalars::single(m.matched.coding.bits as f64),
+        )?;
+        if let Some(psnr) = m.matched.coding.psnr_db {
+            rec.log(format!("coding/{f}/psnr_db"), &rerun::Scalars::single(psnr))?;
+        }
+        rec.log(
+            format!("trial/positioning/{f}/estimated_tangential_mm"),
+            &rerun::Scalars::single(m.estimated_error_mm[0]),
+        )?;
+        Ok(())
+    }
+
     fn log_result(&mut self, result: &TrialResult) -> rerun::RecordingStreamResult<()> {
+        // The true positioning error at the first touch and when the squeeze starts.
+        for (i, p) in result.positioning.iter().enumerate().take(FINGER_COUNT) {
+            let f = FINGER_PATHS[i];
+            let (Some(first), Some(last)) = (p.steps.first(), p.steps.last()) else {
+                continue;
+            };
+            for (t, e) in [(first.time_s, p.error_before_mm[0]), (last.time_s, p.error_after_mm[0])] {
+                self.rec.set_duration_secs("sim_time", t);
+                self.rec
+                    .log(format!("trial/positioning/{f}/true_tangential_mm"), &rerun::Scalars::single(e))?;
+            }
+        }
         let hold = &result.hold;
         self.set_time(hold.sim_time_s, hold.steps);
         let rec = &self.rec;
@@ -769,8 +877,18 @@ impl TrialObserver for RerunRecorder {
         self.keep(r);
     }
 
+    fn wants_camera_plan(&self) -> bool {
+        true
+    }
+
+    fn on_match(&mut self, snapshot: &MatchSnapshot<'_>) {
+        let r = self.log_match(snapshot);
+        self.keep(r);
+    }
+
     fn on_step(&mut self, world: &World, phase: Phase) {
         self.stats.steps_seen += 1;
+        self.last_step = world.steps;
         let changed = self.last_phase != Some(phase);
         if changed && phase == Phase::Settle && self.lift_reference.is_none() {
             // The lift: drift is measured from here on, as in the hold test.

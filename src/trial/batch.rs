@@ -455,9 +455,10 @@ mod tests {
 
     #[test]
     fn the_tests_of_proportions_match_known_values() {
-        // 45/50 against 30/50: pooled p = 0.75, se = 0.0866, z = 1.732, one-sided 0.0416.
+        // 45/50 against 30/50: pooled p = 0.75, se = √(0.75 · 0.25 · 2/50) = 0.0866,
+        // z = 0.3 / 0.0866 = 3.464, one-sided p = 2.66e-4.
         let (z, p) = super::two_proportion_z(30, 50, 45, 50);
-        assert!((z - 1.7321).abs() < 1e-3 && (p - 0.0416).abs() < 1e-3, "{z} {p}");
+        assert!((z - 3.4641).abs() < 1e-3 && (p - 2.66e-4).abs() < 1e-5, "{z} {p}");
         // McNemar exact: 10 discordant pairs all one way: 2^-10.
         let p = super::mcnemar_exact_one_sided(10, 0);
         assert!((p - 1.0 / 1024.0).abs() < 1e-12, "{p}");

@@ -38,6 +38,12 @@ pub trait TrialObserver {
     /// (`model` carries this trial's camera).
     fn on_camera_plan(&mut self, _model: &Model, _plan: &super::CameraPlan) {}
 
+    /// Whether the trial should plan from the camera for this observer even when the
+    /// scene gives its grasp (a recording shows the camera stage either way).
+    fn wants_camera_plan(&self) -> bool {
+        false
+    }
+
     /// Called after every tactile–visual match of the closed loop.
     fn on_match(&mut self, _snapshot: &super::closed_loop::MatchSnapshot<'_>) {}
 }

@@ -198,6 +198,11 @@ pub fn run_trial(
         Some(grasp) => {
             let mut frame = image::GrayImage::new(1, 1);
             let mut polygon = None;
+            if observer.wants_camera_plan()
+                && let Ok(cam) = plan_from_camera(&seen, seed)
+            {
+                observer.on_camera_plan(&seen, &cam);
+            }
             if closed {
                 crate::camera::render(&seen.camera, &render_scene(model), seed, &mut frame)
                     .map_err(|e| pipeline(PipelineError::Render(e)))?;
