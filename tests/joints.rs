@@ -180,7 +180,15 @@ fn the_table_holds_pushes_below_its_friction_and_yields_above() {
     // μ m g = 0.3 · 0.1 kg · 9.81 m/s² = 0.294 N (the scene default friction 0.3).
     let below = pushed_on_table(0.2, 1.0);
     let above = pushed_on_table(0.6, 1.0);
-    assert!(below < 1e-5, "a 0.2 N push moved the object {:.4} mm", below * 1e3);
+    assert!(
+        below < 1e-5,
+        "a 0.2 N push moved the object {:.4} mm",
+        below * 1e3
+    );
     // Above the limit the object slides against the remaining viscous support.
-    assert!(above > 1e-3, "a 0.6 N push moved the object only {:.4} mm", above * 1e3);
+    assert!(
+        above > 1e-3,
+        "a 0.6 N push moved the object only {:.4} mm",
+        above * 1e3
+    );
 }

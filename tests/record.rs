@@ -151,7 +151,11 @@ fn default_scene_recording_has_every_stage_and_spans_the_trial() {
     // surface, motion vector), its G_e is coded (error, DCT coefficients, reconstruction),
     // and the positioning error is plotted before and after the correction.
     let touches: Vec<usize> = result.positioning.iter().map(|p| p.steps.len()).collect();
-    assert_eq!(touches.len(), 3, "the default trial is closed loop and every finger touched");
+    assert_eq!(
+        touches.len(),
+        3,
+        "the default trial is closed loop and every finger touched"
+    );
     for (i, f) in ["f1", "f2", "f3"].iter().enumerate() {
         for what in [
             "matcher/{f}/reference",
@@ -176,7 +180,11 @@ fn default_scene_recording_has_every_stage_and_spans_the_trial() {
             );
         }
         let path = format!("trial/positioning/{f}/true_tangential_mm");
-        assert_eq!(contents.rows.get(&path).copied().unwrap_or(0), 2, "{path}: before and after");
+        assert_eq!(
+            contents.rows.get(&path).copied().unwrap_or(0),
+            2,
+            "{path}: before and after"
+        );
     }
 
     // The timelines span the trial: from t = 0 (the camera frame) to the last step.

@@ -415,8 +415,17 @@ fn run_batch_cli(
         let seed = args.seed.unwrap_or(m.seed);
         let (json, csv) = grasplab::report::write_batch_results(&dir, &[m], seed, &of, &summary)
             .with_context(|| format!("writing results for {}", m.scene_path.display()))?;
-        write!(out, "{}", grasplab::report::batch_summary_text(&m.name, &summary))?;
-        writeln!(out, "  results: {}  trials: {}", json.display(), csv.display())?;
+        write!(
+            out,
+            "{}",
+            grasplab::report::batch_summary_text(&m.name, &summary)
+        )?;
+        writeln!(
+            out,
+            "  results: {}  trials: {}",
+            json.display(),
+            csv.display()
+        )?;
     }
     if models.len() > 1 {
         let summary = grasplab::trial::summarise(&entries);
@@ -426,8 +435,17 @@ fn run_batch_cli(
         let (json, csv) =
             grasplab::report::write_batch_results(&dir, &refs, seed, &entries, &summary)
                 .context("writing the suite's results")?;
-        write!(out, "{}", grasplab::report::batch_summary_text("suite", &summary))?;
-        writeln!(out, "  results: {}  trials: {}", json.display(), csv.display())?;
+        write!(
+            out,
+            "{}",
+            grasplab::report::batch_summary_text("suite", &summary)
+        )?;
+        writeln!(
+            out,
+            "  results: {}  trials: {}",
+            json.display(),
+            csv.display()
+        )?;
     }
     writeln!(
         out,
@@ -445,7 +463,10 @@ fn run_sweep(
     sigmas: &[f64],
     out: &mut impl std::io::Write,
 ) -> anyhow::Result<()> {
-    if let Some(bad) = sigmas.iter().find(|s| !(s.is_finite() && (0.0..=50.0).contains(*s))) {
+    if let Some(bad) = sigmas
+        .iter()
+        .find(|s| !(s.is_finite() && (0.0..=50.0).contains(*s)))
+    {
         anyhow::bail!("--sweep: positioning σ must lie in [0, 50] mm, got {bad}");
     }
     let modes = match args.loop_mode {
@@ -478,7 +499,9 @@ fn run_sweep(
             let of: Vec<_> = variants
                 .iter()
                 .enumerate()
-                .filter(|(_, (s, v))| *s == sigma && v.closed_loop.enabled == (mode == LoopMode::Closed))
+                .filter(|(_, (s, v))| {
+                    *s == sigma && v.closed_loop.enabled == (mode == LoopMode::Closed)
+                })
                 .flat_map(|(k, _)| entries[k * per..(k + 1) * per].iter().cloned())
                 .collect();
             let summary = grasplab::trial::summarise(&of);
@@ -518,7 +541,11 @@ fn run_sweep(
         "{}: {} trials per point, {}",
         names.join(", "),
         args.trials * models.len() as u64,
-        if names.len() == 1 { "one scene" } else { "all scenes" }
+        if names.len() == 1 {
+            "one scene"
+        } else {
+            "all scenes"
+        }
     );
     let (csv, png) = grasplab::report::write_sweep(&dir, &title, &points)?;
     writeln!(

@@ -14,5 +14,5 @@ pub use hand::{
     FINGER_COUNT, FingerModel, HandModel, JointModel, LinkModel, MAX_JOINTS, MotorModel, Pose2,
 };
 pub use object::ObjectAsset;
-pub use uncertainty::{ClosedLoopParams, ErrorModel};
 pub use scene::{ContactSpec, GraspSpec, HandPlacement, Model, ObjectModel, TrialParams};
+pub use uncertainty::{ClosedLoopParams, ErrorModel};

@@ -113,8 +113,8 @@ struct ApproachSection {
 impl Default for ApproachSection {
     fn default() -> Self {
         Self {
-            clearance_mm: 8.0,
-            overtravel_mm: 6.0,
+            clearance_mm: 12.0,
+            overtravel_mm: 12.0,
             speed_mm_s: 40.0,
             contact_force_n: 0.05,
         }
@@ -442,11 +442,8 @@ impl Model {
             reason: e.reason.clone(),
         })?;
         let errors = super::uncertainty::validate_errors(path, &f.errors)?;
-        let closed_loop = super::uncertainty::validate_closed_loop(
-            path,
-            &f.closed_loop,
-            &hand.model.tactile,
-        )?;
+        let closed_loop =
+            super::uncertainty::validate_closed_loop(path, &f.closed_loop, &hand.model.tactile)?;
         let name = f.name.unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())

@@ -49,7 +49,9 @@ use nalgebra::{Point2, Vector2};
 use rerun::RecordingStream;
 
 use crate::model::{FINGER_COUNT, Model};
-use crate::trial::{MatchSnapshot, CameraPlan, NoObserver, Phase, TrialError, TrialObserver, TrialResult};
+use crate::trial::{
+    CameraPlan, MatchSnapshot, NoObserver, Phase, TrialError, TrialObserver, TrialResult,
+};
 use crate::world::World;
 
 /// Length of a force arrow per newton, metres (4 N → 20 mm, half the default box).
@@ -777,15 +779,23 @@ impl RerunRecorder {
                 .iter()
                 .map(|&c| (255.0 * (c - lo) as f64 / span).round() as u8)
                 .collect();
-            rec.log(format!("matcher/{f}/cost"), &rerun::Image::from_l8(px, [side, side]))?;
+            rec.log(
+                format!("matcher/{f}/cost"),
+                &rerun::Image::from_l8(px, [side, side]),
+            )?;
         }
-        rec.log(format!("matcher/{f}/mad"), &rerun::Scalars::single(m.matched.mad))?;
+        rec.log(
+            format!("matcher/{f}/mad"),
+            &rerun::Scalars::single(m.matched.mad),
+        )?;
         rec.log(
             format!("matcher/{f}/motion_px"),
             &rerun::Scalars::new([m.matched.motion_px[0], m.matched.motion_px[1]]),
         )?;
         let offset = |v: &[i16]| -> Vec<u8> {
-            v.iter().map(|&e| (e as i32 + 128).clamp(0, 255) as u8).collect()
+            v.iter()
+                .map(|&e| (e as i32 + 128).clamp(0, 255) as u8)
+                .collect()
         };
         rec.log(
             format!("coding/{f}/error"),
@@ -800,7 +810,13 @@ impl RerunRecorder {
         let blocks = n.div_ceil(8);
         let side = blocks * 8;
         let zigzag = crate::coding::ZIGZAG;
-        let peak = m.dct_coefficients.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0).max(1);
+        let peak = m
+            .dct_coefficients
+            .iter()
+            .map(|c| c.unsigned_abs())
+            .max()
+            .unwrap_or(0)
+            .max(1);
         let mut px = vec![0u8; (side * side) as usize];
         for (k, block) in m.dct_coefficients.chunks_exact(64).enumerate() {
             let (bx, by) = (k as u32 % blocks, k as u32 / blocks);
@@ -811,7 +827,10 @@ impl RerunRecorder {
                     (255.0 * c.unsigned_abs() as f64 / peak as f64).round() as u8;
             }
         }
-        rec.log(format!("coding/{f}/dct"), &rerun::Image::from_l8(px, [side, side]))?;
+        rec.log(
+            format!("coding/{f}/dct"),
+            &rerun::Image::from_l8(px, [side, side]),
+        )?;
         rec.log(
             format!("coding/{f}/bits"),
             &rerun::Scalars::single(m.matched.coding.bits as f64),
@@ -833,10 +852,15 @@ impl RerunRecorder {
             let (Some(first), Some(last)) = (p.steps.first(), p.steps.last()) else {
                 continue;
             };
-            for (t, e) in [(first.time_s, p.error_before_mm[0]), (last.time_s, p.error_after_mm[0])] {
+            for (t, e) in [
+                (first.time_s, p.error_before_mm[0]),
+                (last.time_s, p.error_after_mm[0]),
+            ] {
                 self.rec.set_duration_secs("sim_time", t);
-                self.rec
-                    .log(format!("trial/positioning/{f}/true_tangential_mm"), &rerun::Scalars::single(e))?;
+                self.rec.log(
+                    format!("trial/positioning/{f}/true_tangential_mm"),
+                    &rerun::Scalars::single(e),
+                )?;
             }
         }
         let hold = &result.hold;

@@ -50,7 +50,11 @@ pub(super) fn sweep_png(path: &Path, title: &str, points: &[SweepPoint]) -> Resu
         .map_err(|e| e.to_string())?;
     for (mode, colour, label) in [
         (LoopMode::Open, RGBColor(200, 60, 40), "open loop"),
-        (LoopMode::Closed, RGBColor(30, 90, 200), "closed loop (tactile correction)"),
+        (
+            LoopMode::Closed,
+            RGBColor(30, 90, 200),
+            "closed loop (tactile correction)",
+        ),
     ] {
         let mut series: Vec<&SweepPoint> = points.iter().filter(|p| p.loop_mode == mode).collect();
         if series.is_empty() {
@@ -61,7 +65,9 @@ pub(super) fn sweep_png(path: &Path, title: &str, points: &[SweepPoint]) -> Resu
         let dx = if mode == LoopMode::Open { -0.04 } else { 0.04 } * max_sigma / 6.0;
         chart
             .draw_series(LineSeries::new(
-                series.iter().map(|p| (p.finger_sigma_mm + dx, p.success_rate)),
+                series
+                    .iter()
+                    .map(|p| (p.finger_sigma_mm + dx, p.success_rate)),
                 colour.stroke_width(2),
             ))
             .map_err(|e| e.to_string())?
@@ -83,9 +89,9 @@ pub(super) fn sweep_png(path: &Path, title: &str, points: &[SweepPoint]) -> Resu
             .map_err(|e| e.to_string())?;
         chart
             .draw_series(
-                series
-                    .iter()
-                    .map(|p| Circle::new((p.finger_sigma_mm + dx, p.success_rate), 4, colour.filled())),
+                series.iter().map(|p| {
+                    Circle::new((p.finger_sigma_mm + dx, p.success_rate), 4, colour.filled())
+                }),
             )
             .map_err(|e| e.to_string())?;
     }

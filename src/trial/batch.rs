@@ -241,7 +241,9 @@ pub fn mcnemar_exact_one_sided(b: usize, c: usize) -> f64 {
     }
     // Sum in log space: n can reach thousands.
     let ln_choose = |n: usize, k: usize| {
-        libm::lgamma(n as f64 + 1.0) - libm::lgamma(k as f64 + 1.0) - libm::lgamma((n - k) as f64 + 1.0)
+        libm::lgamma(n as f64 + 1.0)
+            - libm::lgamma(k as f64 + 1.0)
+            - libm::lgamma((n - k) as f64 + 1.0)
     };
     let ln_half_n = n as f64 * 0.5f64.ln();
     (b..=n)
@@ -260,18 +262,34 @@ fn summarise_mode(mode: LoopMode, entries: &[&BatchEntry]) -> ModeSummary {
             BatchEntry::Ran(r) => {
                 held += usize::from(r.hold.held);
                 match (&r.grasp, r.hold.held) {
-                    (super::GraspOrigin::Planner { predicted_hold: true, .. }, true) => {
-                        confusion.predicted_held_and_held += 1
-                    }
-                    (super::GraspOrigin::Planner { predicted_hold: true, .. }, false) => {
-                        confusion.predicted_held_but_failed += 1
-                    }
-                    (super::GraspOrigin::Planner { predicted_hold: false, .. }, true) => {
-                        confusion.predicted_failed_but_held += 1
-                    }
-                    (super::GraspOrigin::Planner { predicted_hold: false, .. }, false) => {
-                        confusion.predicted_failed_and_failed += 1
-                    }
+                    (
+                        super::GraspOrigin::Planner {
+                            predicted_hold: true,
+                            ..
+                        },
+                        true,
+                    ) => confusion.predicted_held_and_held += 1,
+                    (
+                        super::GraspOrigin::Planner {
+                            predicted_hold: true,
+                            ..
+                        },
+                        false,
+                    ) => confusion.predicted_held_but_failed += 1,
+                    (
+                        super::GraspOrigin::Planner {
+                            predicted_hold: false,
+                            ..
+                        },
+                        true,
+                    ) => confusion.predicted_failed_but_held += 1,
+                    (
+                        super::GraspOrigin::Planner {
+                            predicted_hold: false,
+                            ..
+                        },
+                        false,
+                    ) => confusion.predicted_failed_and_failed += 1,
                     _ => confusion.unpredicted += 1,
                 }
                 for p in &r.positioning {
@@ -286,7 +304,13 @@ fn summarise_mode(mode: LoopMode, entries: &[&BatchEntry]) -> ModeSummary {
         *causes.entry(cause.to_string()).or_insert(0) += 1;
     }
     let n = entries.len();
-    let mean = |x: f64| if count == 0 { f64::NAN } else { x / count as f64 };
+    let mean = |x: f64| {
+        if count == 0 {
+            f64::NAN
+        } else {
+            x / count as f64
+        }
+    };
     ModeSummary {
         loop_mode: mode,
         trials: n,
@@ -366,18 +390,32 @@ pub fn trials_csv(entries: &[BatchEntry]) -> String {
                         ..
                     } => (
                         "planner",
-                        join(contacts_mm
-                            .iter()
-                            .map(|c| format!("{:.2} {:.2}", c[0], c[1]))
-                            .collect()),
+                        join(
+                            contacts_mm
+                                .iter()
+                                .map(|c| format!("{:.2} {:.2}", c[0], c[1]))
+                                .collect(),
+                        ),
                         predicted_hold.to_string(),
                     ),
                     super::GraspOrigin::NoneFound => ("none", String::new(), String::new()),
                 };
                 let pos = &r.positioning;
-                let before = join(pos.iter().map(|p| format!("{:.3}", p.error_before_mm[0])).collect());
-                let after = join(pos.iter().map(|p| format!("{:.3}", p.error_after_mm[0])).collect());
-                let correction = join(pos.iter().map(|p| format!("{:.3}", p.correction_mm)).collect());
+                let before = join(
+                    pos.iter()
+                        .map(|p| format!("{:.3}", p.error_before_mm[0]))
+                        .collect(),
+                );
+                let after = join(
+                    pos.iter()
+                        .map(|p| format!("{:.3}", p.error_after_mm[0]))
+                        .collect(),
+                );
+                let correction = join(
+                    pos.iter()
+                        .map(|p| format!("{:.3}", p.correction_mm))
+                        .collect(),
+                );
                 let motion = join(
                     pos.iter()
                         .map(|p| {
@@ -390,7 +428,12 @@ pub fn trials_csv(entries: &[BatchEntry]) -> String {
                         })
                         .collect(),
                 );
-                let forces = join(h.contact_force_n.iter().map(|f| format!("{f:.4}")).collect());
+                let forces = join(
+                    h.contact_force_n
+                        .iter()
+                        .map(|f| format!("{f:.4}"))
+                        .collect(),
+                );
                 let min_held = h
                     .disturbances
                     .iter()
@@ -407,7 +450,9 @@ pub fn trials_csv(entries: &[BatchEntry]) -> String {
                 } else {
                     String::new()
                 };
-                let pushed = r.object_pushed.map_or(String::new(), |p| format!("{:.4}", p[0]));
+                let pushed = r
+                    .object_pushed
+                    .map_or(String::new(), |p| format!("{:.4}", p[0]));
                 let _ = writeln!(
                     s,
                     "{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{},{},{},",
@@ -458,7 +503,10 @@ mod tests {
         // 45/50 against 30/50: pooled p = 0.75, se = √(0.75 · 0.25 · 2/50) = 0.0866,
         // z = 0.3 / 0.0866 = 3.464, one-sided p = 2.66e-4.
         let (z, p) = super::two_proportion_z(30, 50, 45, 50);
-        assert!((z - 3.4641).abs() < 1e-3 && (p - 2.66e-4).abs() < 1e-5, "{z} {p}");
+        assert!(
+            (z - 3.4641).abs() < 1e-3 && (p - 2.66e-4).abs() < 1e-5,
+            "{z} {p}"
+        );
         // McNemar exact: 10 discordant pairs all one way: 2^-10.
         let p = super::mcnemar_exact_one_sided(10, 0);
         assert!((p - 1.0 / 1024.0).abs() < 1e-12, "{p}");

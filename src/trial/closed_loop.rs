@@ -27,14 +27,14 @@
 use nalgebra::{Point2, Vector2};
 use serde::Serialize;
 
-use super::hold::{Execution, PlannedContact};
 use super::TrialObserver;
+use super::hold::{Execution, PlannedContact};
 use crate::camera::PixelMapping;
 use crate::coding::{JpegDecoder, JpegEncoder, psnr_db, signed_to_offset_u8};
-use crate::matcher::{GrayView, GraspError, MatchParams, MatchResult, Matcher};
+use crate::geometry::Polygon;
+use crate::matcher::{GraspError, GrayView, MatchParams, MatchResult, Matcher};
 use crate::model::{ClosedLoopParams, ErrorModel, FINGER_COUNT, Model, Pose2};
 use crate::rng::SplitMix64;
-use crate::geometry::Polygon;
 use crate::tactile::{PadRasterizer, TactileFrame};
 
 /// The positioning errors of one trial, drawn from [`ErrorModel`] and the trial's seed.
@@ -289,6 +289,9 @@ pub struct TouchMatcher {
     coefficients: Vec<i16>,
     costs: Vec<u32>,
     max_remeasures: usize,
+    /// Wall time spent matching (reference, window, search, G_e) and coding, seconds.
+    match_s: f64,
+    coding_s: f64,
 }
 
 /// Why the tactile correction could not be set up.
@@ -344,6 +347,8 @@ impl TouchMatcher {
             coefficients: vec![0; blocks * 64],
             costs: Vec::with_capacity(params.shifts() * params.shifts()),
             max_remeasures: cl.max_remeasures,
+            match_s: 0.0,
+            coding_s: 0.0,
         })
     }
 
@@ -372,6 +377,19 @@ impl TouchMatcher {
             *r = (255.0 * q / scale).round().clamp(0.0, 255.0) as u8;
         }
         true
+    }
+
+    /// Whether the reference's columns differ by at least two fully covered tactels: a
+    /// vertex (or the object's end) in the pad, not a straight edge across it.
+    fn reference_varies_along_u(&self) -> bool {
+        let n = self.params.block_size_px;
+        let (mut lo, mut hi) = (u32::MAX, 0u32);
+        for c in 0..n {
+            let sum: u32 = (0..n).map(|r| u32::from(self.reference[r * n + c])).sum();
+            lo = lo.min(sum);
+            hi = hi.max(sum);
+        }
+        hi - lo >= 2 * 255
     }
 
     /// Resamples the camera on the window grid of a pad at `pad_in_world`, its centre moved
@@ -412,7 +430,9 @@ impl TouchMatcher {
         expected_in_world: Point2<f64>,
         visual: &VisualReference,
     ) -> Result<Option<TouchMatch>, ClosedLoopError> {
+        let start = std::time::Instant::now();
         if !self.load_reference(frame) {
+            self.match_s += start.elapsed().as_secs_f64();
             return Ok(None);
         }
         let p = self.params.search_range_px as i32;
@@ -441,7 +461,8 @@ impl TouchMatcher {
             recentred += 1;
         };
         self.costs.clear();
-        self.costs.extend_from_slice(self.matcher.cost_surface().raw());
+        self.costs
+            .extend_from_slice(self.matcher.cost_surface().raw());
         let n = self.params.block_size_px;
         let w = self.params.window_size_px();
         let summary = {
@@ -449,12 +470,19 @@ impl TouchMatcher {
             let window = GrayView::packed(&self.window, w, w)?;
             self.grasp_error.compute(&reference, &window, &result)?
         };
+        let coded = std::time::Instant::now();
+        self.match_s += (coded - start).as_secs_f64();
         let coding = self.code_error(summary.mean_abs)?;
+        self.coding_s += coded.elapsed().as_secs_f64();
         let a = &result.ambiguity;
+        // Along the pad's tangent the frame itself must show structure: a straight edge
+        // reads the same in every column, and then only a bound can come out of the match
+        // (the window's vertex on one side), which the cost surface does not flag.
         let tangent_observable = !a.all_ambiguous
-            && !(a.weak_direction_ambiguous && a.weak_direction.x.abs() > 0.5);
-        let normal_observable = !a.all_ambiguous
-            && !(a.weak_direction_ambiguous && a.weak_direction.y.abs() > 0.5);
+            && !(a.weak_direction_ambiguous && a.weak_direction.x.abs() > 0.5)
+            && self.reference_varies_along_u();
+        let normal_observable =
+            !a.all_ambiguous && !(a.weak_direction_ambiguous && a.weak_direction.y.abs() > 0.5);
         Ok(Some(TouchMatch {
             motion_px: [
                 result.subpixel_px.x + f64::from(shift[0]),
@@ -474,7 +502,9 @@ impl TouchMatcher {
     fn code_error(&mut self, mean_abs: f64) -> Result<CodingFigures, ClosedLoopError> {
         let n = self.params.block_size_px;
         let diff = self.grasp_error.difference();
-        let stats = self.encoder.encode_signed_into(diff, n, n, &mut self.coded)?;
+        let stats = self
+            .encoder
+            .encode_signed_into(diff, n, n, &mut self.coded)?;
         self.decoder
             .decode_signed_into(&self.coded, &mut self.decoded)?;
         signed_to_offset_u8(diff, &mut self.offset_plane);
@@ -537,8 +567,12 @@ impl TouchMatcher {
     pub fn pitch_m(&self) -> f64 {
         self.pitch_m
     }
-}
 
+    /// Wall time spent so far matching and coding, seconds: (match, coding).
+    pub fn times_s(&self) -> (f64, f64) {
+        (self.match_s, self.coding_s)
+    }
+}
 
 /// (tangential, normal) components of `d` against a planned contact's frame.
 fn in_contact_frame(d: Vector2<f64>, normal: Vector2<f64>) -> [f64; 2] {
@@ -578,11 +612,11 @@ struct ProbeSite {
     inward: Vector2<f64>,
 }
 
-/// The convex end of the visual edge under `contact` (inward normal `normal`) nearest to
-/// it, if any: a probe there sees a vertex, which fixes the tangential offset that a
-/// straight edge leaves undetermined. Reflex vertices are skipped (the fingertip would
-/// hit the other edge).
-fn probe_site(polygon: &Polygon, contact: Point2<f64>, normal: Vector2<f64>) -> Option<ProbeSite> {
+/// The convex ends of the visual edge under `contact` (inward normal `normal`), nearest
+/// first: a probe there sees a vertex, which fixes the tangential offset that a straight
+/// edge leaves undetermined. Reflex vertices are skipped (the fingertip would hit the
+/// other edge).
+fn probe_sites(polygon: &Polygon, contact: Point2<f64>, normal: Vector2<f64>) -> Vec<ProbeSite> {
     let v = polygon.vertices();
     let n = v.len();
     let mut best: Option<(f64, usize)> = None;
@@ -599,23 +633,29 @@ fn probe_site(polygon: &Polygon, contact: Point2<f64>, normal: Vector2<f64>) -> 
             best = Some((d, k));
         }
     }
-    let (_, k) = best?;
+    let Some((_, k)) = best else {
+        return Vec::new();
+    };
     let convex = |j: usize| {
         let (p, q, r) = (v[(j + n - 1) % n], v[j], v[(j + 1) % n]);
         let (e1, e2) = (q - p, r - q);
         e1.x * e2.y - e1.y * e2.x > 0.0
     };
-    let ends = [k, (k + 1) % n];
-    ends.iter()
-        .filter(|&&j| convex(j))
-        .min_by(|&&i, &&j| (v[i] - contact).norm().total_cmp(&(v[j] - contact).norm()))
-        .map(|&j| {
-            let other = v[if j == k { (k + 1) % n } else { k }];
-            ProbeSite {
-                vertex: v[j],
-                inward: (other - v[j]).normalize(),
-            }
+    let (a, b) = (k, (k + 1) % n);
+    let mut sites: Vec<ProbeSite> = [(a, b), (b, a)]
+        .into_iter()
+        .filter(|&(j, _)| convex(j))
+        .map(|(j, other)| ProbeSite {
+            vertex: v[j],
+            inward: (v[other] - v[j]).normalize(),
         })
+        .collect();
+    sites.sort_by(|x, y| {
+        (x.vertex - contact)
+            .norm()
+            .total_cmp(&(y.vertex - contact).norm())
+    });
+    sites
 }
 
 /// `step` with the target of the move that follows it.
@@ -647,7 +687,13 @@ struct Offsets {
     tangential: Option<f64>,
     /// Along its inward normal, metres.
     normal: Option<f64>,
+    /// The contact's normal (the pad's axis) is turned from the planned one: the fingertip
+    /// touched a vertex, not the edge's face.
+    on_vertex: bool,
 }
+
+/// A contact normal more than this far from the planned one is not on the planned face.
+const FACE_TOLERANCE_RAD: f64 = 0.17;
 
 /// Runs the tactile correction on a world whose fingers all touch the object (each
 /// sampled at its touch): the steps of each finger, or the final report when a move
@@ -711,12 +757,24 @@ pub(crate) fn correct(
         let n = planned[i].normal;
         let mut offset = Vector2::zeros();
         let mut found = Offsets::default();
-        if let Some(m) = &matched {
-            let du = if m.tangent_observable { m.motion_px[0] } else { 0.0 };
-            let dv = if m.normal_observable { m.motion_px[1] } else { 0.0 };
+        let pad_normal = believed_pad.transform_vector(Vector2::y());
+        found.on_vertex = pad_normal.dot(&n) < FACE_TOLERANCE_RAD.cos();
+        if let Some(m) = matched.as_ref().filter(|_| !found.on_vertex) {
+            let du = if m.tangent_observable {
+                m.motion_px[0]
+            } else {
+                0.0
+            };
+            let dv = if m.normal_observable {
+                m.motion_px[1]
+            } else {
+                0.0
+            };
             offset = believed_pad.transform_vector(Vector2::new(du, dv) * matcher.pitch_m());
             let e = in_contact_frame(offset, n);
-            if !m.weak {
+            // A weak match explains little; one still on the window's border after the
+            // re-centrings may have its true minimum outside: neither is used.
+            if !m.weak && !m.out_of_range {
                 found.tangential = m.tangent_observable.then_some(e[0]);
                 found.normal = m.normal_observable.then_some(e[1]);
             }
@@ -730,7 +788,13 @@ pub(crate) fn correct(
             next_target_mm: None,
         };
         if let Some(m) = &step.matched {
-            observer.on_match(&matcher.snapshot(i, iteration, frame.time_s, m, step.estimated_error_mm));
+            observer.on_match(&matcher.snapshot(
+                i,
+                iteration,
+                frame.time_s,
+                m,
+                step.estimated_error_mm,
+            ));
         }
         Ok((step, found))
     };
@@ -746,7 +810,8 @@ pub(crate) fn correct(
         tip_at_contact: planned[i].tip_at_contact + tangent(i) * along + planned[i].normal * depth,
         normal: planned[i].normal,
     };
-    let along_of = |i: usize, p: Point2<f64>| (p - planned[i].contact_point(r_tip)).dot(&tangent(i));
+    let along_of =
+        |i: usize, p: Point2<f64>| (p - planned[i].contact_point(r_tip)).dot(&tangent(i));
     // Each finger's current aim along the tangent, and where it goes for the squeeze.
     let mut aim_along = [0.0f64; FINGER_COUNT];
     let mut goal_along = [0.0f64; FINGER_COUNT];
@@ -763,16 +828,33 @@ pub(crate) fn correct(
     };
 
     for i in 0..FINGER_COUNT {
-        let (step, found) = measure(ex, i, 0, TouchSite::Planned, planned[i].tip_at_contact, observer)?;
+        let (step, found) = measure(
+            ex,
+            i,
+            0,
+            TouchSite::Planned,
+            planned[i].tip_at_contact,
+            observer,
+        )?;
         if let Some(e_n) = found.normal {
             depth[i] = -e_n;
         }
         next[i] = if found.tangential.is_some() {
             decide_at_contact(i, 0.0, &found, 0)
         } else if step.matched.is_some() && params.probe_attempts > 0 {
-            polygon
-                .and_then(|p| probe_site(p, planned[i].contact_point(r_tip), planned[i].normal))
-                .map_or(Next::Done, |site| Next::Probe(site, params.probe_inset_m, 0))
+            // The nearest convex end of the edge whose probe the finger can reach.
+            let sites = polygon.map_or_else(Vec::new, |p| {
+                probe_sites(p, planned[i].contact_point(r_tip), planned[i].normal)
+            });
+            sites
+                .into_iter()
+                .find(|site| {
+                    let q = site.vertex + site.inward * params.probe_inset_m;
+                    ex.can_move_to(i, &target(i, along_of(i, q), depth[i]), params.retract_m)
+                })
+                .map_or(Next::Done, |site| {
+                    Next::Probe(site, params.probe_inset_m, 0)
+                })
         } else {
             Next::Done
         };
@@ -785,8 +867,29 @@ pub(crate) fn correct(
         for i in 0..FINGER_COUNT {
             let along = match next[i] {
                 Next::Done => continue,
-                Next::Correct(c) => along_of(i, c.contact_point(r_tip)),
-                Next::Probe(site, inset, _) => along_of(i, site.vertex + site.inward * inset),
+                Next::Correct(c) => {
+                    let along = along_of(i, c.contact_point(r_tip));
+                    // A correction the finger cannot follow is not commanded: back to the
+                    // plan, or, when even that path is out of reach, stay.
+                    if ex.can_move_to(i, &target(i, along, depth[i]), params.retract_m) {
+                        along
+                    } else if ex.can_move_to(i, &target(i, 0.0, depth[i]), params.retract_m) {
+                        0.0
+                    } else {
+                        next[i] = Next::Done;
+                        continue;
+                    }
+                }
+                Next::Probe(site, inset, _) => {
+                    let along = along_of(i, site.vertex + site.inward * inset);
+                    if !ex.can_move_to(i, &target(i, along, depth[i]), params.retract_m) {
+                        // Out of the finger's workspace: no probe there; back to the plan.
+                        next[i] = Next::Correct(target(i, 0.0, 0.0));
+                        0.0
+                    } else {
+                        along
+                    }
+                }
             };
             aim_along[i] = along;
             targets[i] = Some(target(i, along, depth[i]));
@@ -822,7 +925,11 @@ pub(crate) fn correct(
                 };
                 continue;
             }
-            let site = if probing { TouchSite::Probe } else { TouchSite::Corrected };
+            let site = if probing {
+                TouchSite::Probe
+            } else {
+                TouchSite::Corrected
+            };
             let contour_tip = target(i, aim_along[i], 0.0).tip_at_contact;
             let (step, found) = measure(ex, i, round, site, contour_tip, observer)?;
             if let Some(e_n) = found.normal {
@@ -844,8 +951,16 @@ pub(crate) fn correct(
                     Next::Correct(target(i, -e, 0.0))
                 }
                 (Next::Probe(..), Some(_)) => Next::Correct(target(i, 0.0, 0.0)),
+                // On the vertex itself: the fingertip is past the probe point; step back.
+                (Next::Probe(site, inset, attempt), None)
+                    if found.on_vertex && attempt + 1 < params.probe_attempts =>
+                {
+                    Next::Probe(site, inset + params.probe_step_m, attempt + 1)
+                }
                 // The vertex is out of the pad: the fingertip is further from it; step closer.
-                (Next::Probe(site, inset, attempt), None) if attempt + 1 < params.probe_attempts => {
+                (Next::Probe(site, inset, attempt), None)
+                    if attempt + 1 < params.probe_attempts =>
+                {
                     Next::Probe(site, inset - params.probe_step_m, attempt + 1)
                 }
                 (Next::Probe(..), None) => Next::Correct(target(i, 0.0, 0.0)),
@@ -861,8 +976,23 @@ pub(crate) fn correct(
         }
     }
     if any_moved {
-        // Every finger touches again at its final target.
-        let targets = std::array::from_fn(|i| Some(target(i, goal_along[i], depth[i])));
+        // Every finger touches again at its final target: the goal, else the plan, else
+        // where it last touched, whichever path it can follow.
+        let targets = std::array::from_fn(|i| {
+            let goal = target(i, goal_along[i], depth[i]);
+            let plan = target(i, 0.0, depth[i]);
+            Some(if ex.can_move_to(i, &goal, params.retract_m) {
+                goal
+            } else if ex.can_move_to(i, &plan, params.retract_m) {
+                plan
+            } else {
+                target(
+                    i,
+                    along_of(i, ex.touched_tip(i) + planned[i].normal * r_tip),
+                    depth[i],
+                )
+            })
+        });
         if let Err(report) = ex.move_to_touch(targets, params.retract_m, true, observer) {
             return Ok(Err(report));
         }

@@ -44,6 +44,9 @@ pub trait TrialObserver {
         false
     }
 
+    /// The wall time of each stage of the trial, once at its end.
+    fn on_stage_times(&mut self, _times: &super::StageTimes) {}
+
     /// Called after every tactile–visual match of the closed loop.
     fn on_match(&mut self, _snapshot: &super::closed_loop::MatchSnapshot<'_>) {}
 }
@@ -165,6 +168,13 @@ pub fn execute_grasp(
     ex.squeeze(&forces, observer)
 }
 
+/// Whether going from joint angles `a` to `b` in one small step of the path jumps (the IK
+/// switched elbow branch): the servo would swing the finger through the workspace.
+fn flips(a: &JointAngles, b: &JointAngles) -> bool {
+    // A path step is 0.08 mm at the default speed; 0.2 rad of a joint is centimetres.
+    a.iter().zip(b).any(|(x, y)| wrap_angle(y - x).abs() > 0.2)
+}
+
 /// One straight piece of a fingertip path (targets the hand believes in).
 #[derive(Debug, Clone, Copy)]
 struct Segment {
@@ -197,6 +207,8 @@ pub struct Execution<'m> {
     commanded_tip: [Point2<f64>; FINGER_COUNT],
     sensor: Option<TactileSensor>,
     touch_frames: Vec<TactileFrame>,
+    /// Wall time spent sampling the tactile pads, seconds.
+    tactile_s: f64,
     /// The simulated world.
     pub world: World,
     /// What has been measured so far.
@@ -248,8 +260,9 @@ impl<'m> Execution<'m> {
                 format!("world: {e}"),
             ))
         })?;
-        let commanded_tip =
-            std::array::from_fn(|i| targets[i].tip_at_contact - targets[i].normal * t.approach_clearance_m);
+        let commanded_tip = std::array::from_fn(|i| {
+            targets[i].tip_at_contact - targets[i].normal * t.approach_clearance_m
+        });
         let mut report = HoldReport::early(Cause::Held, String::new());
         report.approach = (0..FINGER_COUNT)
             .map(|_| ApproachResult {
@@ -268,6 +281,7 @@ impl<'m> Execution<'m> {
             commanded_tip,
             sensor: None,
             touch_frames: Vec::new(),
+            tactile_s: 0.0,
             world,
             report,
         })
@@ -276,6 +290,33 @@ impl<'m> Execution<'m> {
     /// The contacts the hand currently aims at (believed), f1..f3.
     pub fn targets(&self) -> &[PlannedContact; FINGER_COUNT] {
         &self.targets
+    }
+
+    /// Whether `finger` can follow the path [`Self::move_to_touch`] would give it to
+    /// `target` (backing out, across, and in to `back_m` past the expected contact: the
+    /// overtravel beyond is only a search), checked by the same IK every 0.5 mm from its
+    /// present command.
+    pub fn can_move_to(&self, finger: usize, target: &PlannedContact, back_m: f64) -> bool {
+        let now = self.commanded_tip[finger];
+        let start = target.tip_at_contact - target.normal * back_m;
+        let out = now - target.normal * (now - start).dot(&target.normal).max(0.0);
+        let end = target.tip_at_contact + target.normal * back_m;
+        let mut q = self.command[finger];
+        for (a, b) in [(now, out), (out, start), (start, end)] {
+            let steps = ((b - a).norm() / 0.5e-3).ceil().max(1.0) as usize;
+            for k in 1..=steps {
+                let p = a + (b - a) * (k as f64 / steps as f64);
+                match self.chains[finger].inverse_at_distal_angle(
+                    p + self.offsets_m[finger],
+                    self.distal[finger],
+                    &q,
+                ) {
+                    Ok(sol) if !flips(&q, &sol.angles) => q = sol.angles,
+                    _ => return false,
+                }
+            }
+        }
+        true
     }
 
     /// The fingertip centre the hand believes it commands, f1..f3 (world).
@@ -296,7 +337,11 @@ impl<'m> Execution<'m> {
         Box::new(finish(report, &self.world, None, f))
     }
 
-    fn step(&mut self, phase: Phase, observer: &mut dyn TrialObserver) -> Result<(), Box<HoldReport>> {
+    fn step(
+        &mut self,
+        phase: Phase,
+        observer: &mut dyn TrialObserver,
+    ) -> Result<(), Box<HoldReport>> {
         self.world.step();
         observer.on_step(&self.world, phase);
         match physics_error(&self.world, self.model.trial.max_speed_m_s) {
@@ -352,7 +397,11 @@ impl<'m> Execution<'m> {
                 segments: [
                     seg(now, out, false),
                     seg(out, start, true),
-                    seg(start, c.tip_at_contact + c.normal * t.approach_overtravel_m, true),
+                    seg(
+                        start,
+                        c.tip_at_contact + c.normal * t.approach_overtravel_m,
+                        true,
+                    ),
                 ],
                 count: 3,
             });
@@ -401,6 +450,11 @@ impl<'m> Execution<'m> {
         self.commanded_tip[finger]
     }
 
+    /// Wall time spent sampling the tactile pads so far, seconds.
+    pub fn tactile_time_s(&self) -> f64 {
+        self.tactile_s
+    }
+
     /// The tactile frame of a finger's last touch (all zero before one).
     pub fn touch_frame(&self, finger: usize) -> Option<&TactileFrame> {
         self.touch_frames.get(finger)
@@ -425,9 +479,13 @@ impl<'m> Execution<'m> {
         let mut done: [bool; FINGER_COUNT] = std::array::from_fn(|i| paths[i].is_none());
         let mut slack = [0.0f64; FINGER_COUNT];
         let mut touched_at: [Option<f64>; FINGER_COUNT] = [None; FINGER_COUNT];
+        let mut stalled: [Option<String>; FINGER_COUNT] = Default::default();
         let mut longest = 0.0f64;
         for p in paths.iter().flatten() {
-            let len: f64 = p.segments[..p.count].iter().map(|s| (s.to - s.from).norm()).sum();
+            let len: f64 = p.segments[..p.count]
+                .iter()
+                .map(|s| (s.to - s.from).norm())
+                .sum();
             longest = longest.max(len);
         }
         let max_steps = ((longest / t.approach_speed_m_s + servo_slack_s) / dt).ceil() as u64 + 1;
@@ -438,6 +496,10 @@ impl<'m> Execution<'m> {
             for i in 0..FINGER_COUNT {
                 let Some(path) = &paths[i] else { continue };
                 if done[i] {
+                    continue;
+                }
+                if stalled[i].is_some() {
+                    slack[i] += dt;
                     continue;
                 }
                 // Advance along the path by one step's travel.
@@ -463,26 +525,30 @@ impl<'m> Execution<'m> {
                 if seg[i] + 1 == path.count && along[i] >= len - 1e-12 {
                     slack[i] += dt;
                 }
-                match self.chains[i].inverse_at_distal_angle(
-                    target + self.offsets_m[i],
-                    self.distal[i],
-                    &self.command[i],
-                ) {
+                match self.chains[i]
+                    .inverse_at_distal_angle(
+                        target + self.offsets_m[i],
+                        self.distal[i],
+                        &self.command[i],
+                    )
+                    .map_err(|e| e.to_string())
+                    .and_then(|sol| {
+                        if flips(&self.command[i], &sol.angles) {
+                            Err("the path needs the other elbow branch (a joint would jump)".into())
+                        } else {
+                            Ok(sol)
+                        }
+                    }) {
                     Ok(sol) => {
                         self.command[i] = sol.angles;
                         self.commanded_tip[i] = target;
                     }
-                    Err(_) if !required => {
-                        // A probe the finger cannot reach: it stops where it is.
-                        done[i] = true;
-                        continue;
-                    }
                     Err(e) => {
-                        let name = self.model.hand.model.fingers[i].name.clone();
-                        return Err(self.fail(Failure {
-                            cause: Cause::Unreachable,
-                            detail: format!("{name} approach path: {e}"),
-                        }));
+                        // The path leaves the workspace here: the finger stops at its last
+                        // reachable point and waits (its servo may still bring it into
+                        // touch); without a touch the move ends as unreachable.
+                        stalled[i] = Some(e.to_string());
+                        slack[i] += dt;
                     }
                 }
                 self.world.set_joint_targets(i, &self.command[i]);
@@ -502,10 +568,22 @@ impl<'m> Execution<'m> {
                     // (measured: 0.4 N for as long as the other fingers travel).
                     self.command[i] = self.world.joint_angles(i);
                     self.world.set_joint_targets(i, &self.command[i]);
-                    self.commanded_tip[i] = self.world.tip_in_world(i) - self.offsets_m[i];
+                    // The believed tip: on the commanded line (reachable with the approach
+                    // orientation, unlike a deflected fingertip), at the depth reached.
+                    // Along the approach normal only (the last leg): a touch on the way
+                    // across must not shift the believed tip sideways.
+                    let s = path.segments[path.count - 1];
+                    let dir = (s.to - s.from)
+                        .try_normalize(1e-12)
+                        .unwrap_or_else(Vector2::zeros);
+                    let reached = self.world.tip_in_world(i) - self.offsets_m[i];
+                    let lead = (self.commanded_tip[i] - reached).dot(&dir).max(0.0);
+                    self.commanded_tip[i] -= dir * lead;
                     if let Some(sensor) = &mut self.sensor {
+                        let start = std::time::Instant::now();
                         sensor.sample_now(&self.world);
                         self.touch_frames[i].copy_from(&sensor.frames()[i]);
+                        self.tactile_s += start.elapsed().as_secs_f64();
                     }
                 } else if slack[i] > servo_slack_s {
                     done[i] = true;
@@ -526,6 +604,19 @@ impl<'m> Execution<'m> {
         let touched = touched_at.map(|t| t.is_some());
         if !required {
             return Ok(touched);
+        }
+        if let Some(i) =
+            (0..FINGER_COUNT).find(|&i| required && touched_at[i].is_none() && stalled[i].is_some())
+        {
+            let name = self.model.hand.model.fingers[i].name.clone();
+            let detail = format!(
+                "{name} approach path: {}",
+                stalled[i].take().unwrap_or_default()
+            );
+            return Err(self.fail(Failure {
+                cause: Cause::Unreachable,
+                detail,
+            }));
         }
         if let Some(i) = (0..FINGER_COUNT)
             .find(|&i| paths[i].as_ref().is_some_and(guarded) && touched_at[i].is_none())

@@ -16,13 +16,13 @@ pub use closed_loop::{
     TouchMatcher, TouchSite, TrialErrors, VisualReference,
 };
 pub use hold::{
-    Execution, Grasped, PlannedContact, NoObserver, Phase, TrialObserver, execute_grasp, hold_test, planned_contacts, run_hold_test,
-    squeeze_forces_for,
+    Execution, Grasped, NoObserver, Phase, PlannedContact, TrialObserver, execute_grasp, hold_test,
+    planned_contacts, run_hold_test, squeeze_forces_for,
 };
 pub use outcome::{ApproachResult, Cause, Disturbance, DisturbanceResult, HoldReport};
 pub use plan::{
     CameraPlan, PipelineError, assign_fingers, grasp_from_world_contacts, plan_from_camera,
-    plan_true_polygon, predict_hold, render_scene, world_feasibility,
+    plan_from_camera_timed, plan_true_polygon, predict_hold, render_scene, world_feasibility,
 };
 
 use serde::Serialize;
@@ -136,6 +136,39 @@ impl TrialResult {
     }
 }
 
+/// Wall time of each stage of one trial, seconds. Physics is the rest: the approach,
+/// squeeze and hold-test steps (rapier) with the controllers that drive them.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageTimes {
+    /// Rendering the camera frame.
+    pub render_s: f64,
+    /// Vision: features V from the frame.
+    pub vision_s: f64,
+    /// Planning the grasp map.
+    pub plan_s: f64,
+    /// Sampling the tactile pads at the touches.
+    pub tactile_s: f64,
+    /// Tactile–visual matching (reference, window, MAD search, G_e).
+    pub match_s: f64,
+    /// Image difference coding of each G_e.
+    pub coding_s: f64,
+    /// The whole trial.
+    pub total_s: f64,
+}
+
+impl StageTimes {
+    /// Everything that is not one of the named stages: the physics and its controllers.
+    pub fn physics_s(&self) -> f64 {
+        self.total_s
+            - (self.render_s
+                + self.vision_s
+                + self.plan_s
+                + self.tactile_s
+                + self.match_s
+                + self.coding_s)
+    }
+}
+
 /// The camera of this trial: the scene's camera with the trial's drawn calibration error
 /// added to its fixed one.
 fn trial_camera(model: &Model, errors: &TrialErrors) -> crate::camera::CameraModel {
@@ -161,6 +194,8 @@ pub fn run_trial(
     seed: u64,
     observer: &mut dyn TrialObserver,
 ) -> Result<TrialResult, TrialError> {
+    let trial_start = std::time::Instant::now();
+    let mut times = StageTimes::default();
     let errors = TrialErrors::draw(&model.errors, seed);
     let closed = model.closed_loop.enabled;
     let loop_mode = if closed {
@@ -204,8 +239,11 @@ pub fn run_trial(
                 observer.on_camera_plan(&seen, &cam);
             }
             if closed {
+                let t = std::time::Instant::now();
                 crate::camera::render(&seen.camera, &render_scene(model), seed, &mut frame)
                     .map_err(|e| pipeline(PipelineError::Render(e)))?;
+                times.render_s = t.elapsed().as_secs_f64();
+                let t = std::time::Instant::now();
                 // A scene grasp does not need the camera's features; without them (the
                 // object out of view) the closed loop just cannot probe.
                 polygon = crate::vision::extract_features(
@@ -215,6 +253,7 @@ pub fn run_trial(
                 )
                 .ok()
                 .and_then(|f| f.polygon_world().ok());
+                times.vision_s = t.elapsed().as_secs_f64();
             }
             let planned = planned_contacts(model, grasp);
             let forces = grasp.forces_n.clone().unwrap_or_else(|| {
@@ -223,7 +262,11 @@ pub fn run_trial(
             (frame, polygon, planned, forces, GraspOrigin::Scene)
         }
         None => {
-            let cam = plan_from_camera(&seen, seed).map_err(pipeline)?;
+            let (cam, [render_s, vision_s, plan_s]) =
+                plan_from_camera_timed(&seen, seed).map_err(pipeline)?;
+            times.render_s = render_s;
+            times.vision_s = vision_s;
+            times.plan_s = plan_s;
             observer.on_camera_plan(&seen, &cam);
             let map = &cam.map;
             let Some(best) = map.best_grasps().next().or_else(|| map.selected.first()) else {
@@ -286,7 +329,7 @@ pub fn run_trial(
     let steps = if closed {
         let mut matcher = TouchMatcher::new(model).map_err(setup)?;
         let visual = VisualReference::new(model, &frame);
-        match closed_loop::correct(
+        let outcome = closed_loop::correct(
             &mut ex,
             &planned,
             &visual,
@@ -296,8 +339,9 @@ pub fn run_trial(
             r_tip,
             observer,
         )
-        .map_err(setup)?
-        {
+        .map_err(setup)?;
+        (times.match_s, times.coding_s) = matcher.times_s();
+        match outcome {
             Ok(steps) => steps,
             Err(report) => return Ok(result(origin, Vec::new(), None, *report)),
         }
@@ -325,10 +369,13 @@ pub fn run_trial(
         (pose.translation - truth.object.pose.translation).norm() * 1e3,
         crate::hand::wrap_angle(pose.angle_rad - truth.object.pose.angle_rad).to_degrees(),
     ]);
+    times.tactile_s = ex.tactile_time_s();
     let grasped = match ex.squeeze(&forces, observer) {
         Ok(g) => g,
         Err(report) => return Ok(result(origin, positioning, pushed, *report)),
     };
     let hold = hold_test(&truth, grasped, observer);
+    times.total_s = trial_start.elapsed().as_secs_f64();
+    observer.on_stage_times(&times);
     Ok(result(origin, positioning, pushed, hold))
 }

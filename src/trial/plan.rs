@@ -116,18 +116,38 @@ pub fn render_scene(model: &Model) -> crate::camera::RenderScene {
 /// feasibility. A calibration error in the camera model shifts the true view, not the
 /// nominal mapping, so the planned contacts carry it into the world.
 pub fn plan_from_camera(model: &Model, seed: u64) -> Result<CameraPlan, PipelineError> {
+    plan_from_camera_timed(model, seed).map(|(plan, _)| plan)
+}
+
+/// [`plan_from_camera`] with the wall time of each stage: (render, vision, plan), seconds.
+pub fn plan_from_camera_timed(
+    model: &Model,
+    seed: u64,
+) -> Result<(CameraPlan, [f64; 3]), PipelineError> {
+    let t0 = std::time::Instant::now();
     let mut frame = image::GrayImage::new(1, 1);
     crate::camera::render(&model.camera, &render_scene(model), seed, &mut frame)?;
+    let t1 = std::time::Instant::now();
     let features =
         crate::vision::extract_features(&frame, &model.camera.nominal_mapping(), &model.vision)?;
+    let t2 = std::time::Instant::now();
     let input = crate::planner::PlannerInput {
         vertices: features.vlist.iter().map(|v| v.world_m).collect(),
         com: features.com.world_m,
     };
     let map = crate::planner::plan(&input, &model.planner, &world_feasibility(model))?;
-    Ok(CameraPlan {
-        frame,
-        features,
-        map,
-    })
+    let t3 = std::time::Instant::now();
+    let times = [
+        (t1 - t0).as_secs_f64(),
+        (t2 - t1).as_secs_f64(),
+        (t3 - t2).as_secs_f64(),
+    ];
+    Ok((
+        CameraPlan {
+            frame,
+            features,
+            map,
+        },
+        times,
+    ))
 }

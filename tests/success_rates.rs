@@ -1,0 +1,184 @@
+//! Regression tests on grasp success rates (issue 7): the scene suite, open against closed
+//! loop, decided by physics (the hold test), on fixed seeds (so every figure below is
+//! reproducible bit for bit on the same build).
+//!
+//! The suite: every shipped object scene whose planned grasp the analysis predicts to hold
+//! (`predict_hold` on the ideal plan). The two L-shapes are left out by that rule: their
+//! best grasps have ε ≈ 0.03 and slip in the squeeze whatever the positioning
+//! (`tests/physics_agreement.rs` covers them), so they cannot show what positioning does.
+
+mod common;
+
+use grasplab::model::Model;
+use grasplab::trial::{
+    BatchEntry, GraspOrigin, LoopMode, NoObserver, run_jobs, run_trial, summarise, with_loop,
+};
+
+/// The object scenes of `scenes/` (default.toml repeats box.toml's object).
+const SCENES: [&str; 11] = [
+    "bar",
+    "box",
+    "chamfered",
+    "hexagon",
+    "irregular",
+    "l_shape",
+    "l_shape_image",
+    "notched",
+    "pentagon",
+    "t_shape",
+    "triangle",
+];
+
+fn load(name: &str) -> Model {
+    let path = common::root().join("scenes").join(format!("{name}.toml"));
+    Model::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The suite: scenes whose grasp is predicted to hold with ideal positioning (a scene's own
+/// grasp counts as predicted when the ideal trial holds; the triangle is the only one).
+fn suite() -> Vec<Model> {
+    SCENES
+        .iter()
+        .map(|s| load(s))
+        .filter(|m| {
+            let mut ideal = m.clone();
+            ideal.errors = Default::default();
+            let r = run_trial(&ideal, ideal.seed, &mut NoObserver).expect("ideal trial");
+            match r.grasp {
+                GraspOrigin::Planner { predicted_hold, .. } => predicted_hold,
+                GraspOrigin::Scene => r.hold.held,
+                GraspOrigin::NoneFound => false,
+            }
+        })
+        .collect()
+}
+
+/// Runs `seeds` of every model in both loop modes and returns the entries.
+fn run_both(models: &[Model], seeds: std::ops::Range<u64>) -> Vec<BatchEntry> {
+    let variants: Vec<Model> = models
+        .iter()
+        .flat_map(|m| [with_loop(m, LoopMode::Open), with_loop(m, LoopMode::Closed)])
+        .collect();
+    let jobs: Vec<(&Model, u64)> = variants
+        .iter()
+        .flat_map(|m| seeds.clone().map(move |s| (m, s)))
+        .collect();
+    run_jobs(&jobs, true, &|| {})
+}
+
+#[test]
+fn the_suite_is_every_object_but_the_l_shapes() {
+    let names: Vec<String> = suite().into_iter().map(|m| m.name).collect();
+    assert_eq!(
+        names,
+        [
+            "bar",
+            "box",
+            "chamfered",
+            "hexagon",
+            "irregular",
+            "notched",
+            "pentagon",
+            "t_shape",
+            "triangle"
+        ]
+    );
+}
+
+#[test]
+fn with_ideal_sensing_the_closed_loop_holds_at_least_95_percent() {
+    // Ideal sensing (the shipped scenes: noise-free camera and pads) at a finger
+    // calibration error of σ = 2 mm per axis.
+    let models: Vec<Model> = suite()
+        .into_iter()
+        .map(|mut m| {
+            m.errors.finger_sigma_m = 2e-3;
+            m
+        })
+        .collect();
+    let entries = run_both(&models, 1..31);
+    let s = summarise(&entries);
+    let (open, closed) = (&s.modes[0], &s.modes[1]);
+    println!(
+        "σ = 2 mm, ideal sensing: open {}/{} = {:.1} %, closed {}/{} = {:.1} % (95 % CI {:.1}-{:.1} %); |e_t| {:.2} -> {:.2} mm",
+        open.held,
+        open.trials,
+        100.0 * open.success_rate,
+        closed.held,
+        closed.trials,
+        100.0 * closed.success_rate,
+        100.0 * closed.ci95.0,
+        100.0 * closed.ci95.1,
+        closed.mean_tangential_error_mm.0,
+        closed.mean_tangential_error_mm.1
+    );
+    // The issue's bar: 95 %. Measured when written: 265/270 = 98.1 % (95 % CI 95.7-99.2 %),
+    // open loop 95.9 % on the same seeds; 40 seeds per scene gave 98.3 % against 95.3 %.
+    assert!(
+        closed.success_rate >= 0.95,
+        "closed loop held {:.1} % (causes {:?})",
+        100.0 * closed.success_rate,
+        closed.causes
+    );
+    // The correction must actually correct: the mean tangential error at the squeeze is
+    // well under the error at touch (measured when written: 1.64 -> 0.50 mm, a factor 3.3;
+    // the bar is a factor 2).
+    let (before, after) = closed.mean_tangential_error_mm;
+    assert!(after < 0.5 * before, "|e_t| {before:.2} -> {after:.2} mm");
+}
+
+#[test]
+fn at_the_suites_noise_closed_loop_beats_open_loop() {
+    // The suite's noise level: the scenes' own finger error (σ = 3 mm) with camera noise
+    // (σ = 3 grey levels) and tactile read noise (σ = 300 Pa, about 5 % of a light touch's
+    // peak pressure) plus 5 % per-tactel gain spread.
+    let models: Vec<Model> = suite()
+        .into_iter()
+        .map(|mut m| {
+            assert_eq!(m.errors.finger_sigma_m, 3e-3, "{}: the suite's σ", m.name);
+            m.camera.sensor.noise_sigma_grey = 3.0;
+            let noise = &mut m.hand.model.tactile.noise;
+            noise.noise_sigma_pa = 300.0;
+            noise.gain_sigma = 0.05;
+            m
+        })
+        .collect();
+    let entries = run_both(&models, 1..81);
+    let s = summarise(&entries);
+    let (open, closed) = (&s.modes[0], &s.modes[1]);
+    let c = s.comparison.expect("both loops ran");
+    println!(
+        "σ = 3 mm with sensor noise: open {:.1} %, closed {:.1} %: {:+.1} points; z = {:.2} (p = {:.2e}); \
+         {} seeds held only closed, {} only open (McNemar p = {:.2e})",
+        100.0 * open.success_rate,
+        100.0 * closed.success_rate,
+        100.0 * c.difference,
+        c.z,
+        c.p_one_sided,
+        c.only_closed_held,
+        c.only_open_held,
+        c.mcnemar_p_one_sided
+    );
+    // Both loops run the same seeds, so the same positioning errors: the paired test
+    // (McNemar's exact test on the discordant seeds) is the right one; the unpaired
+    // two-proportion z-test is reported beside it. Measured when written, 80 seeds per
+    // scene: open 90.3 %, closed 93.8 %, +3.5 points, 45 seeds held only closed against 20
+    // only open, McNemar p = 1.3e-3 (z-test p = 7.5e-3). With 40 seeds the same effect
+    // gave p = 0.03: the 80 seeds are the sample size the effect needs, not a tuning.
+    assert!(
+        c.mcnemar_p_one_sided < 0.01,
+        "McNemar p = {:.3e} ({} vs {})",
+        c.mcnemar_p_one_sided,
+        c.only_closed_held,
+        c.only_open_held
+    );
+    assert!(
+        c.difference >= MARGIN,
+        "closed - open = {:+.3}",
+        c.difference
+    );
+}
+
+/// The stated margin, closed minus open success rate: 2 points, against the 3.5 measured
+/// (ideal sensing at the same σ gives 6.4).
+const MARGIN: f64 = 0.02;
