@@ -1,7 +1,7 @@
 //! The cost of recording a default trial to an `.rrd` file, as a share of the trial's own
-//! wall time (issue 8 target: under 20 %). Prints interleaved medians: the plain trial,
-//! the camera plan the recording adds (render → vision → plan), and the recorded trial
-//! at every step and every 5th step.
+//! wall time (issue 8 target: under 20 %). Prints interleaved medians: the plain trial
+//! and the recorded trial at every step and every 5th step. (The default trial plans from
+//! the camera itself, so the recording adds no planning.)
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -9,7 +9,7 @@ use std::time::Instant;
 use criterion::{Criterion, criterion_group, criterion_main};
 use grasplab::model::Model;
 use grasplab::record::{RecordOptions, RerunRecorder, run_recorded_trial};
-use grasplab::trial::{NoObserver, plan_from_camera, run_trial};
+use grasplab::trial::{NoObserver, run_trial};
 
 fn default_model() -> Model {
     Model::load(Path::new(concat!(
@@ -49,14 +49,11 @@ fn bench_record(c: &mut Criterion) {
 
     // Interleaved rounds, so that machine load hits every variant alike.
     let rounds = 11;
-    let (mut plain, mut plan, mut k1, mut k5) = (vec![], vec![], vec![], vec![]);
+    let (mut plain, mut k1, mut k5) = (vec![], vec![], vec![]);
     for _ in 0..rounds {
         let t = Instant::now();
         run_trial(&model, model.seed, &mut NoObserver).expect("trial");
         plain.push(t.elapsed().as_secs_f64());
-        let t = Instant::now();
-        plan_from_camera(&model, model.seed).expect("camera plan");
-        plan.push(t.elapsed().as_secs_f64());
         let t = Instant::now();
         record(&model, &path, 1);
         k1.push(t.elapsed().as_secs_f64());
@@ -66,12 +63,7 @@ fn bench_record(c: &mut Criterion) {
     }
     std::fs::remove_file(&path).ok();
     let base = median(plain);
-    println!(
-        "record: plain trial median {:.1} ms; camera plan (added by the recording) {:.1} ms = {:.1} %",
-        base * 1e3,
-        median(plan.clone()) * 1e3,
-        median(plan) / base * 100.0
-    );
+    println!("record: plain trial median {:.1} ms", base * 1e3);
     for (k, v) in [(1, k1), (5, k5)] {
         let m = median(v);
         println!(

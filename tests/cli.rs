@@ -93,3 +93,62 @@ fn frame_flag_writes_the_frame_and_the_feature_overlay() {
     let overlay = image::open(dir.join("view_features.png")).unwrap();
     assert!(overlay.width() > img.width());
 }
+
+#[test]
+fn a_comparison_batch_writes_both_loops_a_recording_per_trial_and_a_sweep_plot() {
+    let out_dir = common::temp_dir("cli-compare");
+    let rrd_dir = out_dir.join("rrd");
+    let out = sim()
+        .arg(common::root().join("scenes/triangle.toml"))
+        .args(["--trials", "2", "--loop", "both", "--rrd-all"])
+        .arg(&rrd_dir)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("[open loop]") && stdout.contains("[closed loop]"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("McNemar"), "{stdout}");
+    let mut rrds: Vec<String> = std::fs::read_dir(&rrd_dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    rrds.sort();
+    assert_eq!(
+        rrds,
+        [
+            "triangle_closed_1.rrd",
+            "triangle_closed_2.rrd",
+            "triangle_open_1.rrd",
+            "triangle_open_2.rrd"
+        ]
+    );
+    let csv = std::fs::read_to_string(out_dir.join("trials.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5, "{csv}");
+    assert!(csv.lines().nth(1).unwrap().contains(",open,"), "{csv}");
+
+    let sweep_dir = out_dir.join("sweep");
+    let out = sim()
+        .arg(common::root().join("scenes/triangle.toml"))
+        .args(["--sweep", "0,3", "--trials", "2", "--out"])
+        .arg(&sweep_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(sweep_dir.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5, "{csv}");
+    let png = image::open(sweep_dir.join("sweep.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (800, 520));
+}

@@ -108,10 +108,11 @@ fn multibody_joint_model_builds_and_steps_without_blow_up() {
 fn a_contact_off_the_surface_makes_the_approach_fail() {
     let model = common::scene_with("box", 0.1, BOX_FC, "");
     let mut grasp: GraspSpec = model.grasp.clone().unwrap();
-    // Move f1's contact 12 mm above the top edge: past the 6 mm overtravel it meets nothing.
+    // Move f1's contact 8 mm beyond the overtravel above the top edge: it meets nothing.
     let c = grasp.contacts[0];
+    let off = model.trial.approach_overtravel_m + 0.008;
     grasp.contacts[0] = ContactSpec {
-        point: c.point - c.normal * 0.012,
+        point: c.point - c.normal * off,
         normal: c.normal,
     };
     let r = run_hold_test(&model, &grasp, &mut NoObserver);

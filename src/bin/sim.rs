@@ -73,6 +73,10 @@ struct Args {
     #[arg(long, value_name = "K", default_value_t = RecordOptions::default().every_k_steps,
           value_parser = clap::value_parser!(u64).range(1..))]
     rrd_every: u64,
+    /// In a batch (--trials, --loop both, --sweep): write one recording per trial into
+    /// DIR, named <scene>_<loop>_<seed>.rrd (batches record nothing otherwise).
+    #[arg(long, value_name = "DIR")]
+    rrd_all: Option<PathBuf>,
     /// Open the recording in the rerun viewer (0.36) when a `rerun` binary is on PATH.
     #[arg(long, conflicts_with = "no_rrd")]
     spawn: bool,
@@ -371,6 +375,49 @@ impl Progress {
     }
 }
 
+/// Runs the jobs, each recorded into `--rrd-all DIR` when asked.
+fn run_jobs_cli(
+    args: &Args,
+    jobs: &[(&Model, u64)],
+    progress: &Progress,
+) -> anyhow::Result<Vec<grasplab::trial::BatchEntry>> {
+    use grasplab::trial::BatchEntry;
+    use rayon::prelude::*;
+    let Some(dir) = &args.rrd_all else {
+        return Ok(grasplab::trial::run_jobs(jobs, !args.sequential, &|| {
+            progress.tick()
+        }));
+    };
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let options = RecordOptions {
+        every_k_steps: args.rrd_every,
+    };
+    let one = |&(model, seed): &(&Model, u64)| {
+        let mode = if model.closed_loop.enabled {
+            LoopMode::Closed
+        } else {
+            LoopMode::Open
+        };
+        let path = dir.join(format!("{}_{}_{seed}.rrd", model.name, mode.as_str()));
+        let entry = match grasplab::record::record_trial_to_file(model, seed, &path, options) {
+            Ok((r, _)) => BatchEntry::Ran(Box::new(r)),
+            Err(e) => BatchEntry::Failed {
+                scene: model.name.clone(),
+                seed,
+                loop_mode: mode,
+                error: e.to_string(),
+            },
+        };
+        progress.tick();
+        entry
+    };
+    Ok(if args.sequential {
+        jobs.iter().map(one).collect()
+    } else {
+        jobs.par_iter().map(one).collect()
+    })
+}
+
 /// The (model, seed) jobs of `models` in `modes`, --trials seeds each.
 fn jobs<'m>(args: &Args, models: &'m [Model]) -> Vec<(&'m Model, u64)> {
     let mut jobs = Vec::new();
@@ -400,7 +447,7 @@ fn run_batch_cli(
     };
     let progress = Progress::new(jobs.len() as u64, label.clone());
     let start = std::time::Instant::now();
-    let entries = grasplab::trial::run_jobs(&jobs, !args.sequential, &|| progress.tick());
+    let entries = run_jobs_cli(args, &jobs, &progress)?;
     progress.bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     // Per scene, then (with several scenes) the suite.
@@ -488,7 +535,7 @@ fn run_sweep(
     let jobs = jobs(args, &all);
     let progress = Progress::new(jobs.len() as u64, "sweep".into());
     let start = std::time::Instant::now();
-    let entries = grasplab::trial::run_jobs(&jobs, !args.sequential, &|| progress.tick());
+    let entries = run_jobs_cli(args, &jobs, &progress)?;
     progress.bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     let per = args.trials as usize;

@@ -478,11 +478,12 @@ impl TouchMatcher {
         // Along the pad's tangent the frame itself must show structure: a straight edge
         // reads the same in every column, and then only a bound can come out of the match
         // (the window's vertex on one side), which the cost surface does not flag.
-        let tangent_observable = !a.all_ambiguous
-            && !(a.weak_direction_ambiguous && a.weak_direction.x.abs() > 0.5)
-            && self.reference_varies_along_u();
-        let normal_observable =
-            !a.all_ambiguous && !(a.weak_direction_ambiguous && a.weak_direction.y.abs() > 0.5);
+        // An axis is undetermined when nothing is, or when it lies along the weak direction.
+        let undetermined =
+            |along: f64| a.all_ambiguous || (a.weak_direction_ambiguous && along > 0.5);
+        let tangent_observable =
+            !undetermined(a.weak_direction.x.abs()) && self.reference_varies_along_u();
+        let normal_observable = !undetermined(a.weak_direction.y.abs());
         Ok(Some(TouchMatch {
             motion_px: [
                 result.subpixel_px.x + f64::from(shift[0]),
