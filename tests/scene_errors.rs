@@ -254,3 +254,45 @@ fn image_assets_load_through_vision_and_bad_ones_are_named() {
         .to_string();
     assert!(err.contains("either"), "{err}");
 }
+
+#[test]
+fn bad_errors_and_closed_loop_values_name_their_key() {
+    let dir = box_dir("closed-loop-keys");
+    for (extra, key) in [
+        ("[errors]\nfinger_sigma_mm = -1.0", "errors.finger_sigma_mm"),
+        (
+            "[errors]\nobject_sigma_deg = nan",
+            "errors.object_sigma_deg",
+        ),
+        (
+            "[errors]\ncamera_sigma_mm = 500.0",
+            "errors.camera_sigma_mm",
+        ),
+        (
+            "[closed_loop]\ncoding_quality = 0",
+            "closed_loop.coding_quality",
+        ),
+        (
+            "[closed_loop]\nsearch_range_px = 0",
+            "closed_loop.search_range_px",
+        ),
+        (
+            "[closed_loop]\nmax_iterations = 99",
+            "closed_loop.max_iterations",
+        ),
+        ("[closed_loop]\nmargin_mm = -0.5", "closed_loop.margin_mm"),
+        ("[trial.support]\nfriction = -0.1", "trial.support.friction"),
+    ] {
+        let text = scene_text("box.toml", "hand.toml", extra);
+        let err = load_in(&dir, &text).unwrap_err();
+        assert!(
+            matches!(&err, ModelError::Invalid { key: k, .. } if k == key),
+            "{extra}: {err}"
+        );
+        assert!(err.to_string().contains("scene.toml"), "{err}");
+    }
+    // An unknown key in the new sections is refused too.
+    let text = scene_text("box.toml", "hand.toml", "[closed_loop]\nenabeld = true");
+    let msg = load_in(&dir, &text).unwrap_err().to_string();
+    assert!(msg.contains("enabeld"), "{msg}");
+}
