@@ -95,10 +95,12 @@ fn along_a_straight_edge_the_tangent_is_left_undetermined() {
 
 #[test]
 fn the_errors_of_a_trial_are_drawn_from_its_seed() {
-    let mut e = grasplab::model::ErrorModel::default();
-    e.finger_sigma_m = 3e-3;
-    e.object_sigma_m = 1e-3;
-    e.camera_sigma_rad = 0.5f64.to_radians();
+    let e = grasplab::model::ErrorModel {
+        finger_sigma_m: 3e-3,
+        object_sigma_m: 1e-3,
+        camera_sigma_rad: 0.5f64.to_radians(),
+        ..Default::default()
+    };
     let (a, b, c) = (
         TrialErrors::draw(&e, 4),
         TrialErrors::draw(&e, 4),
