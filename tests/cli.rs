@@ -25,12 +25,21 @@ fn default_scene_runs_and_writes_results_json() {
     );
     assert!(stdout.contains("default (object box"), "{stdout}");
     assert!(stdout.contains("results.json"), "{stdout}");
+    // The seed's experiment: Table 1, the correction per finger, the recording.
+    assert!(stdout.contains("(closed loop)"), "{stdout}");
+    assert!(stdout.contains("d1") && stdout.contains("eps"), "{stdout}");
+    for f in ["f1: (", "f2: (", "f3: ("] {
+        assert!(stdout.contains(f), "{f} missing: {stdout}");
+    }
+    assert!(stdout.contains("recording.rrd"), "{stdout}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out_dir.join("results.json")).unwrap())
             .unwrap();
     assert_eq!(json["schema"], grasplab::report::RESULTS_SCHEMA);
     assert_eq!(json["crate_version"], env!("CARGO_PKG_VERSION"));
     let trial = &json["trials"][0];
+    assert_eq!(trial["loop_mode"], "closed");
+    assert_eq!(trial["positioning"].as_array().unwrap().len(), 3);
     assert!(trial["hold"]["held"].is_boolean());
     assert!(trial["hold"]["cause"].is_string());
     assert_eq!(trial["hold"]["disturbances"].as_array().unwrap().len(), 10);

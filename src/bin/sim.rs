@@ -584,15 +584,15 @@ fn run_sweep(
         (None, _) => PathBuf::from("out"),
     };
     let names: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
+    let what = if names.len() <= 2 {
+        names.join(", ")
+    } else {
+        format!("{} scenes", names.len())
+    };
     let title = format!(
-        "{}: {} trials per point, {}",
-        names.join(", "),
+        "{what}: {} trials per point ({} seeds each)",
         args.trials * models.len() as u64,
-        if names.len() == 1 {
-            "one scene"
-        } else {
-            "all scenes"
-        }
+        args.trials
     );
     let (csv, png) = grasplab::report::write_sweep(&dir, &title, &points)?;
     writeln!(

@@ -660,10 +660,9 @@ fn probe_sites(polygon: &Polygon, contact: Point2<f64>, normal: Vector2<f64>) ->
 }
 
 /// `step` with the target of the move that follows it.
-fn with_next(mut step: CorrectionStep, next: Next, planned: &PlannedContact) -> CorrectionStep {
-    if let Next::Correct(c) = next {
-        let d = in_contact_frame(c.tip_at_contact - planned.tip_at_contact, planned.normal);
-        step.next_target_mm = Some(d[0] * 1e3);
+fn with_next(mut step: CorrectionStep, next: Next) -> CorrectionStep {
+    if let Next::Correct(along) = next {
+        step.next_target_mm = Some(along * 1e3);
     }
     step
 }
@@ -673,8 +672,8 @@ fn with_next(mut step: CorrectionStep, next: Next, planned: &PlannedContact) -> 
 enum Next {
     /// Nothing more: within the margin, or nothing more to learn.
     Done,
-    /// Move to this target and touch again.
-    Correct(PlannedContact),
+    /// Move to the planned contact shifted this far along its tangent (metres) and touch.
+    Correct(f64),
     /// Touch at the probe site, this far from the vertex along the edge (metres), on
     /// this attempt.
     Probe(ProbeSite, f64, usize),
@@ -818,11 +817,11 @@ pub(crate) fn correct(
     let mut goal_along = [0.0f64; FINGER_COUNT];
     let mut moves = [0usize; FINGER_COUNT];
     let mut next = [Next::Done; FINGER_COUNT];
-    let decide_at_contact = |i: usize, aim: f64, found: &Offsets, moves: usize| -> Next {
+    let decide_at_contact = |aim: f64, found: &Offsets, moves: usize| -> Next {
         match found.tangential {
             // The residual against the plan: where the fingertip is (aim + offset).
             Some(e) if (aim + e).abs() > params.margin_m && moves < params.max_iterations => {
-                Next::Correct(target(i, -e, 0.0))
+                Next::Correct(-e)
             }
             _ => Next::Done,
         }
@@ -841,7 +840,7 @@ pub(crate) fn correct(
             depth[i] = -e_n;
         }
         next[i] = if found.tangential.is_some() {
-            decide_at_contact(i, 0.0, &found, 0)
+            decide_at_contact(0.0, &found, 0)
         } else if step.matched.is_some() && params.probe_attempts > 0 {
             // The nearest convex end of the edge whose probe the finger can reach.
             let sites = polygon.map_or_else(Vec::new, |p| {
@@ -859,7 +858,7 @@ pub(crate) fn correct(
         } else {
             Next::Done
         };
-        steps[i].push(with_next(step, next[i], &planned[i]));
+        steps[i].push(with_next(step, next[i]));
     }
 
     let mut any_moved = false;
@@ -868,8 +867,7 @@ pub(crate) fn correct(
         for i in 0..FINGER_COUNT {
             let along = match next[i] {
                 Next::Done => continue,
-                Next::Correct(c) => {
-                    let along = along_of(i, c.contact_point(r_tip));
+                Next::Correct(along) => {
                     // A correction the finger cannot follow is not commanded: back to the
                     // plan, or, when even that path is out of reach, stay.
                     if ex.can_move_to(i, &target(i, along, depth[i]), params.retract_m) {
@@ -885,7 +883,7 @@ pub(crate) fn correct(
                     let along = along_of(i, site.vertex + site.inward * inset);
                     if !ex.can_move_to(i, &target(i, along, depth[i]), params.retract_m) {
                         // Out of the finger's workspace: no probe there; back to the plan.
-                        next[i] = Next::Correct(target(i, 0.0, 0.0));
+                        next[i] = Next::Correct(0.0);
                         0.0
                     } else {
                         along
@@ -940,7 +938,7 @@ pub(crate) fn correct(
                 (Next::Correct(_), Some(_)) => {
                     moves[i] += 1;
                     goal_along[i] = aim_along[i];
-                    decide_at_contact(i, aim_along[i], &found, moves[i])
+                    decide_at_contact(aim_along[i], &found, moves[i])
                 }
                 (Next::Correct(_), None) => {
                     goal_along[i] = aim_along[i];
@@ -948,10 +946,8 @@ pub(crate) fn correct(
                 }
                 // The offset along the edge, seen at the vertex, is the same at the planned
                 // contact.
-                (Next::Probe(..), Some(e)) if e.abs() > params.margin_m => {
-                    Next::Correct(target(i, -e, 0.0))
-                }
-                (Next::Probe(..), Some(_)) => Next::Correct(target(i, 0.0, 0.0)),
+                (Next::Probe(..), Some(e)) if e.abs() > params.margin_m => Next::Correct(-e),
+                (Next::Probe(..), Some(_)) => Next::Correct(0.0),
                 // On the vertex itself: the fingertip is past the probe point; step back.
                 (Next::Probe(site, inset, attempt), None)
                     if found.on_vertex && attempt + 1 < params.probe_attempts =>
@@ -964,13 +960,13 @@ pub(crate) fn correct(
                 {
                     Next::Probe(site, inset - params.probe_step_m, attempt + 1)
                 }
-                (Next::Probe(..), None) => Next::Correct(target(i, 0.0, 0.0)),
+                (Next::Probe(..), None) => Next::Correct(0.0),
                 (Next::Done, _) => Next::Done,
             };
-            if let Next::Correct(c) = next[i] {
-                goal_along[i] = along_of(i, c.contact_point(r_tip));
+            if let Next::Correct(along) = next[i] {
+                goal_along[i] = along;
             }
-            steps[i].push(with_next(step, next[i], &planned[i]));
+            steps[i].push(with_next(step, next[i]));
         }
         if let Err(report) = ex.back_off(touched, params.retract_m, observer) {
             return Ok(Err(report));
