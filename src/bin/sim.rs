@@ -451,48 +451,41 @@ fn run_batch_cli(
     progress.bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     // Per scene, then (with several scenes) the suite.
+    let mut report = |dir: PathBuf,
+                      models: &[&Model],
+                      label: &str,
+                      entries: &[grasplab::trial::BatchEntry]|
+     -> anyhow::Result<()> {
+        let summary = grasplab::trial::summarise(entries);
+        let seed = args.seed.unwrap_or(models[0].seed);
+        let (json, csv) =
+            grasplab::report::write_batch_results(&dir, models, seed, entries, &summary)
+                .with_context(|| format!("writing the results of {label}"))?;
+        write!(
+            out,
+            "{}",
+            grasplab::report::batch_summary_text(label, &summary)
+        )?;
+        writeln!(
+            out,
+            "  results: {}  trials: {}",
+            json.display(),
+            csv.display()
+        )?;
+        Ok(())
+    };
     for m in models {
         let of: Vec<_> = entries
             .iter()
             .filter(|e| e.scene() == m.name)
             .cloned()
             .collect();
-        let summary = grasplab::trial::summarise(&of);
-        let dir = out_dir(args, m);
-        let seed = args.seed.unwrap_or(m.seed);
-        let (json, csv) = grasplab::report::write_batch_results(&dir, &[m], seed, &of, &summary)
-            .with_context(|| format!("writing results for {}", m.scene_path.display()))?;
-        write!(
-            out,
-            "{}",
-            grasplab::report::batch_summary_text(&m.name, &summary)
-        )?;
-        writeln!(
-            out,
-            "  results: {}  trials: {}",
-            json.display(),
-            csv.display()
-        )?;
+        report(out_dir(args, m), &[m], &m.name, &of)?;
     }
     if models.len() > 1 {
-        let summary = grasplab::trial::summarise(&entries);
         let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out"));
         let refs: Vec<&Model> = models.iter().collect();
-        let seed = args.seed.unwrap_or(models[0].seed);
-        let (json, csv) =
-            grasplab::report::write_batch_results(&dir, &refs, seed, &entries, &summary)
-                .context("writing the suite's results")?;
-        write!(
-            out,
-            "{}",
-            grasplab::report::batch_summary_text("suite", &summary)
-        )?;
-        writeln!(
-            out,
-            "  results: {}  trials: {}",
-            json.display(),
-            csv.display()
-        )?;
+        report(dir, &refs, "suite", &entries)?;
     }
     writeln!(
         out,

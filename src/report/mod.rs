@@ -119,16 +119,9 @@ pub fn write_results(
     model: &Model,
     trials: &[TrialResult],
 ) -> Result<std::path::PathBuf, ReportError> {
-    std::fs::create_dir_all(dir).map_err(|cause| ReportError::Io {
-        path: dir.display().to_string(),
-        cause,
-    })?;
+    create_dir(dir)?;
     let path = dir.join("results.json");
-    let text = results_json(model, trials)?;
-    std::fs::write(&path, text).map_err(|cause| ReportError::Io {
-        path: path.display().to_string(),
-        cause,
-    })?;
+    write_text(&path, &results_json(model, trials)?)?;
     Ok(path)
 }
 
