@@ -576,7 +576,7 @@ impl TouchMatcher {
 }
 
 /// (tangential, normal) components of `d` against a planned contact's frame.
-fn in_contact_frame(d: Vector2<f64>, normal: Vector2<f64>) -> [f64; 2] {
+pub(crate) fn in_contact_frame(d: Vector2<f64>, normal: Vector2<f64>) -> [f64; 2] {
     let tangent = Vector2::new(-normal.y, normal.x);
     [d.dot(&tangent), d.dot(&normal)]
 }

@@ -319,11 +319,6 @@ impl<'m> Execution<'m> {
         true
     }
 
-    /// The fingertip centre the hand believes it commands, f1..f3 (world).
-    pub fn commanded_tip(&self, finger: usize) -> Point2<f64> {
-        self.commanded_tip[finger]
-    }
-
     /// The calibration offset of a finger (simulation truth, unknown to the hand).
     pub fn offset_m(&self, finger: usize) -> Vector2<f64> {
         self.offsets_m[finger]

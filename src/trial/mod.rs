@@ -223,8 +223,16 @@ pub fn run_trial(
             hold,
         }
     };
-    let mut seen = model.clone();
-    seen.camera = trial_camera(model, &errors);
+    // The model as the camera sees it this trial, and the world as it is when the hand
+    // moves: copies only when this trial's errors change them.
+    let camera_moved = errors.camera_offset_mm != [0.0; 2] || errors.camera_rotation_deg != 0.0;
+    let seen: std::borrow::Cow<Model> = if camera_moved {
+        let mut m = model.clone();
+        m.camera = trial_camera(model, &errors);
+        std::borrow::Cow::Owned(m)
+    } else {
+        std::borrow::Cow::Borrowed(model)
+    };
     let r_tip = model.hand.model.fingertip_radius_m;
 
     // What the camera saw, and the grasp to execute with its believed contacts.
@@ -301,11 +309,14 @@ pub fn run_trial(
     };
 
     // The world as it is when the hand moves: the object may have moved since the frame.
-    let mut truth = model.clone();
-    if errors.moves_object() {
+    let truth: std::borrow::Cow<Model> = if errors.moves_object() {
+        let mut m = model.clone();
         let centroid = model.object.polygon_in_world().centroid();
-        truth.object.pose = errors.displaced_object_pose(&model.object.pose, centroid);
-    }
+        m.object.pose = errors.displaced_object_pose(&model.object.pose, centroid);
+        std::borrow::Cow::Owned(m)
+    } else {
+        std::borrow::Cow::Borrowed(model)
+    };
     let setup = |e: ClosedLoopError| TrialError::ClosedLoop {
         scene: model.scene_path.display().to_string(),
         source: e,
@@ -353,13 +364,12 @@ pub fn run_trial(
         .into_iter()
         .enumerate()
         .map(|(i, steps)| {
-            let n = planned[i].normal;
             let d = ex.targets()[i].tip_at_contact - planned[i].tip_at_contact;
             FingerPositioning {
                 finger: model.hand.model.fingers[i].name.clone(),
                 error_before_mm: before[i],
                 error_after_mm: after[i],
-                correction_mm: (d.x * -n.y + d.y * n.x) * 1e3,
+                correction_mm: closed_loop::in_contact_frame(d, planned[i].normal)[0] * 1e3,
                 steps,
             }
         })
