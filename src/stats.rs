@@ -172,6 +172,22 @@ pub struct BatchSummary {
     pub modes: Vec<ModeSummary>,
     /// Closed against open, when both ran.
     pub comparison: Option<Comparison>,
+    /// The same per group of scenes (by the scenes' `group` key, else each scene alone),
+    /// sorted by group.
+    pub groups: Vec<GroupSummary>,
+}
+
+/// A batch's summary over one group of scenes (a corpus family, or one scene).
+#[derive(Debug, Clone, Serialize)]
+pub struct GroupSummary {
+    /// The group's label.
+    pub group: String,
+    /// How many distinct scenes it holds.
+    pub scenes: usize,
+    /// Per loop mode, open first (each with its prediction confusion matrix).
+    pub modes: Vec<ModeSummary>,
+    /// Closed against open, when both ran.
+    pub comparison: Option<Comparison>,
 }
 
 /// The standard normal upper tail, P(Z > z).
@@ -290,11 +306,54 @@ fn summarise_mode(mode: LoopMode, entries: &[&BatchEntry]) -> ModeSummary {
     }
 }
 
-/// Summarises a batch: per loop mode, and closed against open on the seeds both ran.
+/// Summarises a batch: per loop mode, and closed against open on the seeds both ran; the
+/// groups are the scenes themselves.
 pub fn summarise(entries: &[BatchEntry]) -> BatchSummary {
+    summarise_by(entries, |scene| scene.to_string())
+}
+
+/// [`summarise`] with the scenes gathered into groups by `group_of` (scene name → group
+/// label, e.g. the corpus family a scene's `group` key names).
+pub fn summarise_by(entries: &[BatchEntry], group_of: impl Fn(&str) -> String) -> BatchSummary {
+    let all: Vec<&BatchEntry> = entries.iter().collect();
+    let (modes, comparison) = summarise_modes(&all);
+    let mut by_group: BTreeMap<String, Vec<&BatchEntry>> = BTreeMap::new();
+    for e in entries {
+        by_group.entry(group_of(e.scene())).or_default().push(e);
+    }
+    let groups = by_group
+        .into_iter()
+        .map(|(group, of)| {
+            let scenes = of
+                .iter()
+                .map(|e| e.scene())
+                .collect::<std::collections::BTreeSet<_>>()
+                .len();
+            let (modes, comparison) = summarise_modes(&of);
+            GroupSummary {
+                group,
+                scenes,
+                modes,
+                comparison,
+            }
+        })
+        .collect();
+    BatchSummary {
+        trials: entries.len(),
+        modes,
+        comparison,
+        groups,
+    }
+}
+
+fn summarise_modes(entries: &[&BatchEntry]) -> (Vec<ModeSummary>, Option<Comparison>) {
     let mut modes = Vec::new();
     for mode in [LoopMode::Open, LoopMode::Closed] {
-        let of: Vec<&BatchEntry> = entries.iter().filter(|e| e.loop_mode() == mode).collect();
+        let of: Vec<&BatchEntry> = entries
+            .iter()
+            .copied()
+            .filter(|e| e.loop_mode() == mode)
+            .collect();
         if !of.is_empty() {
             modes.push(summarise_mode(mode, &of));
         }
@@ -326,11 +385,7 @@ pub fn summarise(entries: &[BatchEntry]) -> BatchSummary {
             mcnemar_p_one_sided: mcnemar_exact_one_sided(b, cc),
         }
     });
-    BatchSummary {
-        trials: entries.len(),
-        modes,
-        comparison,
-    }
+    (modes, comparison)
 }
 
 #[cfg(test)]

@@ -85,7 +85,7 @@ fn equilateral_triangle_midpoints_force_closure_with_focus_at_centroid() {
     );
 
     // The planner finds the same single grasp.
-    let params = PlannerParams::default();
+    let params = PlannerParams::seed_paper();
     let map = plan(
         &PlannerInput::from_polygon(&poly, com),
         &params,
@@ -529,6 +529,47 @@ fn grip_forces_balance_and_respect_the_cones() {
 }
 
 #[test]
+fn the_even_squeeze_raises_the_weakest_finger_as_far_as_the_friction_allows() {
+    // A symmetric triangle grasp: equal forces, no friction needed.
+    let poly = equilateral(0.06);
+    let c = midpoint_contacts(&poly);
+    let f = even_squeeze(&c, poly.centroid(), 0.0).unwrap();
+    for x in f {
+        assert!((x - 1.0).abs() < 1e-5, "{f:?}");
+    }
+    // An opposed pair on parallel faces and a third finger on a face at right angles:
+    // without friction the third finger cannot push at all (nothing cancels its force);
+    // with friction μ' the pair's tangential forces cancel it, so f3 = 2 μ' f_pair, and
+    // the most even squeeze puts the pair at the largest force.
+    let c = [
+        Contact::new(p(-0.02, 0.0), Vector2::new(1.0, 0.0)),
+        Contact::new(p(0.02, 0.0), Vector2::new(-1.0, 0.0)),
+        Contact::new(p(0.0, -0.02), Vector2::new(0.0, 1.0)),
+    ];
+    assert_eq!(
+        even_squeeze(&c, p(0.0, 0.0), 0.0),
+        Err(GripError::Infeasible)
+    );
+    for alpha_deg in [3.0f64, 8.5, 15.0] {
+        let mu = alpha_deg.to_radians().tan();
+        let f = even_squeeze(&c, p(0.0, 0.0), alpha_deg.to_radians()).unwrap();
+        let expect = (2.0 * mu).min(1.0);
+        assert!((f[2] - expect).abs() < 1e-4, "α {alpha_deg}: {f:?}, f3 {expect}");
+        assert!((f[0] - f[1]).abs() < 1e-4 && f[0].max(f[1]) > 1.0 - 1e-6, "{f:?}");
+    }
+    // Three fingers on one side cannot squeeze anything.
+    let c = [
+        Contact::new(p(-0.02, 0.0), Vector2::new(0.0, 1.0)),
+        Contact::new(p(0.0, 0.0), Vector2::new(0.0, 1.0)),
+        Contact::new(p(0.02, 0.0), Vector2::new(0.0, 1.0)),
+    ];
+    assert_eq!(
+        even_squeeze(&c, p(0.0, 0.01), 0.3),
+        Err(GripError::Infeasible)
+    );
+}
+
+#[test]
 fn grip_forces_report_infeasible_disturbances() {
     // Three fingers under the object, all pushing up: nothing can hold a push upwards.
     let c = [
@@ -677,7 +718,7 @@ fn the_hand_decides_feasibility_and_assignments() {
     let poly = Polygon::new(vec![p(0.0, 0.0), p(0.08, 0.0), p(0.08, 0.04), p(0.0, 0.04)]).unwrap();
     let com = poly.centroid();
     let input = PlannerInput::from_polygon(&poly, com);
-    let params = PlannerParams::default();
+    let params = PlannerParams::seed_paper();
     // Box with midpoint contacts: each of the 4 triples contains an antipodal pair.
     let all = plan(&input, &params, &AlwaysFeasible).unwrap();
     assert_eq!(all.candidates, 4);

@@ -433,6 +433,7 @@ fn scene_text(
          # suite's positioning error, corrected by touch (closed loop).\n\
          # Every other key takes its default (see the repository's scenes/default.toml).\n\
          name = {}\n\
+         group = {}\n\
          seed = {}\n\
          \n\
          [object]\n\
@@ -455,6 +456,7 @@ fn scene_text(
             ""
         },
         quoted(scene_name),
+        quoted(&o.family.to_string()),
         options.scene_seed,
         quoted(&format!("../../assets/{asset_file}")),
         num(options.mass_kg),

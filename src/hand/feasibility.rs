@@ -17,25 +17,24 @@ pub struct ApproachPlan {
 
 /// Plans one finger's approach: the fingertip centre starts `clearance_m` behind
 /// `tip_at_contact` (along −normal) and must be able to travel, with its distal link
-/// fixed, to `overtravel_m` past it. Errors say which end is out of reach.
+/// fixed, to `overtravel_m` past it; the whole straight path is checked as the approach
+/// controller follows it ([`FingerChain::straight_path`]).
 pub fn plan_approach(
     chain: &FingerChain,
     tip_at_contact: Point2<f64>,
     normal: Vector2<f64>,
     clearance_m: f64,
     overtravel_m: f64,
-) -> Result<ApproachPlan, (&'static str, IkError)> {
+) -> Result<ApproachPlan, IkError> {
     let start = tip_at_contact - normal * clearance_m;
-    let sol = chain
-        .inverse(start, normal, None)
-        .map_err(|e| ("preshape", e))?;
-    let dir = Vector2::new(sol.distal_angle_rad.cos(), sol.distal_angle_rad.sin());
     let end = tip_at_contact + normal * overtravel_m;
-    chain
-        .inverse(end, dir, Some(&sol.angles))
-        .map_err(|e| ("contact", e))?;
-    Ok(ApproachPlan { preshape: sol })
+    let preshape = chain.straight_path(start, end, normal, PATH_CHECK_STEP_M)?;
+    Ok(ApproachPlan { preshape })
 }
+
+/// How finely an approach path is checked: the controller's own steps are finer, but a
+/// joint's motion between two checks this close is a fraction of a degree.
+pub const PATH_CHECK_STEP_M: f64 = 0.5e-3;
 
 /// [`GraspFeasibility`] from the hand's inverse kinematics, for contacts given in a frame
 /// related to the world by `frame_in_world` (the world itself when planning from camera

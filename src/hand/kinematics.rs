@@ -33,6 +33,10 @@ pub enum IkError {
         /// How far past its limit it was, degrees.
         excess_deg: f64,
     },
+    /// Every point is reachable, but following the straight path with the distal link
+    /// fixed needs the other elbow branch somewhere (a joint would jump).
+    #[error("the path needs the other elbow branch (a joint would jump)")]
+    BranchJump,
 }
 
 /// A finger placed in the world: its model plus the world pose of its base frame.
@@ -222,6 +226,84 @@ impl FingerChain {
         }
     }
 
+    /// The preshape of a straight approach from `start` to `end` (fingertip centre) that
+    /// the hand can follow with its distal link held at one world angle all the way, as
+    /// the approach controller does: checked every `step_m` along the path, each point
+    /// continuous with the last (no elbow flip, see [`branch_jump`]).
+    ///
+    /// The distal angles are tried outwards from `approach` in 1° steps, as
+    /// [`Self::inverse`] does, and the first that carries the whole path wins: checking
+    /// only the two ends with a free distal angle at the far end accepts paths the
+    /// controller cannot follow. The error is the first blocking one of the
+    /// smallest-deviation candidate.
+    pub fn straight_path(
+        &self,
+        start: Point2<f64>,
+        end: Point2<f64>,
+        approach: Vector2<f64>,
+        step_m: f64,
+    ) -> Result<IkSolution, IkError> {
+        let steps = ((end - start).norm() / step_m).ceil().max(1.0) as usize;
+        let follow = |first: IkSolution| -> Result<IkSolution, IkError> {
+            let mut q = first.angles;
+            for k in 1..=steps {
+                let p = start + (end - start) * (k as f64 / steps as f64);
+                let sol = self.inverse_at_distal_angle(p, first.distal_angle_rad, &q)?;
+                if branch_jump(&q, &sol.angles) {
+                    return Err(IkError::BranchJump);
+                }
+                q = sol.angles;
+            }
+            Ok(first)
+        };
+        if self.n == 2 {
+            // No freedom in the distal angle: the preshape decides everything.
+            return follow(self.inverse(start, approach, None)?);
+        }
+        let psi0 = approach.y.atan2(approach.x);
+        let step = 1f64.to_radians();
+        let count = (self.max_deviation_rad / step).floor() as i32;
+        let mut first_err: Option<IkError> = None;
+        for k in 0..=(2 * count) {
+            let dev = if k % 2 == 1 {
+                (k / 2 + 1) as f64
+            } else {
+                -(k / 2) as f64
+            } * step;
+            let psi = psi0 + dev;
+            let sols = match self.solve_fixed_distal(start, psi) {
+                Ok(s) => s,
+                Err(r) => {
+                    first_err.get_or_insert(IkError::OutOfReach {
+                        distance_mm: r * 1e3,
+                        min_mm: (self.lengths_m[0] - self.lengths_m[1]).abs() * 1e3,
+                        max_mm: (self.lengths_m[0] + self.lengths_m[1]) * 1e3,
+                    });
+                    continue;
+                }
+            };
+            for q in sols {
+                if let Err((j, e)) = self.within_limits(&q) {
+                    first_err.get_or_insert(IkError::JointLimits {
+                        joint: j + 1,
+                        excess_deg: e.to_degrees(),
+                    });
+                    continue;
+                }
+                match follow(IkSolution {
+                    angles: q,
+                    distal_angle_rad: psi,
+                }) {
+                    Ok(sol) => return Ok(sol),
+                    Err(e) => {
+                        first_err.get_or_insert(e);
+                    }
+                }
+            }
+        }
+        Err(first_err.unwrap_or(IkError::BranchJump))
+    }
+
     /// Inverse kinematics: joint angles that put the fingertip centre at `tip` with the
     /// distal link pointing along `approach` (world, need not be unit), within the chain's
     /// allowed deviation. Among valid solutions the one closest to `reference` wins
@@ -329,6 +411,13 @@ impl FingerChain {
     }
 }
 
+/// Whether going from joint angles `a` to `b` in one small step of a path jumps (the IK
+/// switched elbow branch): the servo would swing the finger through the workspace.
+pub fn branch_jump(a: &JointAngles, b: &JointAngles) -> bool {
+    // A path step is well under a millimetre; 0.2 rad of a joint is centimetres.
+    a.iter().zip(b).any(|(x, y)| wrap_angle(y - x).abs() > 0.2)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -347,6 +436,52 @@ mod tests {
             links: vec![link(0.038), link(0.032), link(0.022)],
         };
         FingerChain::new(&f, &Pose2::identity(), 50f64.to_radians())
+    }
+
+    #[test]
+    fn a_straight_path_is_followable_all_the_way_at_its_distal_angle() {
+        // Approaches pointing away from the base (−y), whose far ends lie near and past
+        // the reach limit: whenever `straight_path` accepts, every point of the path has
+        // an IK solution at the one distal angle it returns, continuous from the start.
+        // The check of the two ends alone (the far end with a free distal angle) passes
+        // paths the controller cannot follow at the preshape's distal angle; the geometry
+        // must contain such cases, or the test would not test the difference.
+        let f = finger();
+        let reach = f.lengths_m[0] + f.lengths_m[1] + f.lengths_m[2];
+        let follows = |start: Point2<f64>, end: Point2<f64>, sol: IkSolution| {
+            let mut q = sol.angles;
+            (0..=100).all(|i| {
+                let p = start + (end - start) * (i as f64 / 100.0);
+                match f.inverse_at_distal_angle(p, sol.distal_angle_rad, &q) {
+                    Ok(next) if !branch_jump(&q, &next.angles) => {
+                        q = next.angles;
+                        true
+                    }
+                    _ => false,
+                }
+            })
+        };
+        let (mut accepted, mut ends_only_unfollowable) = (0, 0);
+        for k in 0..60 {
+            let depth = 0.6 * reach + 0.4 * reach * k as f64 / 60.0;
+            for ax in [-0.6, -0.2, 0.0, 0.3] {
+                let n = Vector2::new(ax, -1.0).normalize();
+                let start = Point2::new(0.01, 0.06 - depth) - n * 0.012;
+                let end = start + n * 0.024;
+                if let Ok(s) = f.inverse(start, n, None)
+                    && f.inverse(end, n, Some(&s.angles)).is_ok()
+                    && !follows(start, end, s)
+                {
+                    ends_only_unfollowable += 1;
+                }
+                if let Ok(sol) = f.straight_path(start, end, n, 0.5e-3) {
+                    accepted += 1;
+                    assert!(follows(start, end, sol), "depth {depth}, ax {ax}");
+                }
+            }
+        }
+        assert!(accepted > 50, "{accepted}");
+        assert!(ends_only_unfollowable > 0, "a weak test");
     }
 
     #[test]

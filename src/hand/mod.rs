@@ -3,5 +3,5 @@
 mod feasibility;
 mod kinematics;
 
-pub use feasibility::{ApproachPlan, HandFeasibility, plan_approach};
-pub use kinematics::{FingerChain, IkError, IkSolution, JointAngles};
+pub use feasibility::{ApproachPlan, HandFeasibility, PATH_CHECK_STEP_M, plan_approach};
+pub use kinematics::{FingerChain, IkError, IkSolution, JointAngles, branch_jump};

@@ -20,6 +20,9 @@ use crate::geometry::Pose2;
 struct SceneFile {
     #[serde(default)]
     name: Option<String>,
+    /// The label batch summaries gather this scene under (e.g. a corpus family).
+    #[serde(default)]
+    group: Option<String>,
     #[serde(default)]
     seed: u64,
     object: ObjectSection,
@@ -335,6 +338,9 @@ pub struct Model {
     pub scene_path: PathBuf,
     /// Scene name (defaults to the file stem).
     pub name: String,
+    /// The label batch summaries gather this scene under (`group`; e.g. the corpus
+    /// family); without one, the scene is its own group.
+    pub group: Option<String>,
     /// Base seed of the scene's random processes.
     pub seed: u64,
     /// The object.
@@ -464,6 +470,7 @@ impl Model {
         Ok(Self {
             scene_path: path.to_path_buf(),
             name,
+            group: f.group,
             seed: f.seed,
             object,
             hand,

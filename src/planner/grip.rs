@@ -198,3 +198,94 @@ pub fn grip_forces(
         total_normal_n: normal_n.iter().sum(),
     })
 }
+
+/// The most even internal squeeze of a grasp: normal forces (largest = 1) and tangential
+/// forces that cancel each other (no external wrench), inside friction cones of
+/// half-angle `alpha_rad`, with the smallest normal force as large as it can be.
+///
+/// A squeeze found by minimising force alone may leave one fingertip at almost nothing
+/// (the other two pinch), and a disturbance toward that finger then slides the object
+/// out; raising the weakest finger's share is what keeps all three in the grasp.
+/// `alpha_rad` is the friction the squeeze may lean on (less than the real friction, so
+/// that the disturbances find the rest). A small penalty on the tangential forces picks
+/// the least-friction squeeze among equally even ones (and makes the answer unique).
+/// Returns the normal forces, or [`GripError::Infeasible`] when no internal force with
+/// every finger pushing exists within the cones.
+pub fn even_squeeze(
+    contacts: &[Contact; 3],
+    com: Point2<f64>,
+    alpha_rad: f64,
+) -> Result<[f64; 3], GripError> {
+    if !(alpha_rad >= 0.0 && alpha_rad < std::f64::consts::FRAC_PI_2) {
+        return Err(GripError::InvalidInput {
+            what: "friction half-angle (need 0 ≤ α < π/2)",
+        });
+    }
+    let mu = alpha_rad.tan();
+    let r: [Vector2<f64>; 3] = contacts.map(|c| c.point - com);
+    let lever = r
+        .iter()
+        .map(nalgebra::Matrix::norm)
+        .fold(0.0, f64::max)
+        .max(1e-9);
+    let t: [Vector2<f64>; 3] =
+        contacts.map(|c| Vector2::new(-c.inward_normal.y, c.inward_normal.x));
+    // x = [f_n1, f_t1, f_n2, f_t2, f_n3, f_t3, s]; minimise −s + ε Σ f_t².
+    let (mut ri, mut ci, mut v) = (Vec::new(), Vec::new(), Vec::new());
+    let mut push = |row: usize, col: usize, val: f64| {
+        if val != 0.0 {
+            ri.push(row);
+            ci.push(col);
+            v.push(val);
+        }
+    };
+    let mut b = vec![0.0; 15];
+    for i in 0..3 {
+        let n = contacts[i].inward_normal;
+        let (cn, ct) = (2 * i, 2 * i + 1);
+        push(0, cn, n.x);
+        push(0, ct, t[i].x);
+        push(1, cn, n.y);
+        push(1, ct, t[i].y);
+        push(2, cn, cross2(r[i], n) / lever);
+        push(2, ct, cross2(r[i], t[i]) / lever);
+        // s − f_n ≤ 0;  f_n ≤ 1;  ±f_t − μ f_n ≤ 0.
+        let base = 3 + 4 * i;
+        push(base, 6, 1.0);
+        push(base, cn, -1.0);
+        push(base + 1, cn, 1.0);
+        b[base + 1] = 1.0;
+        push(base + 2, cn, -mu);
+        push(base + 2, ct, 1.0);
+        push(base + 3, cn, -mu);
+        push(base + 3, ct, -1.0);
+    }
+    let a = CscMatrix::new_from_triplets(15, 7, ri, ci, v);
+    let penalty = 1e-3;
+    let p = CscMatrix::new_from_triplets(7, 7, vec![1, 3, 5], vec![1, 3, 5], vec![penalty; 3]);
+    let q = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0];
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .build()
+        .map_err(|e| GripError::Solver(e.to_string()))?;
+    let cones = [ZeroConeT(3), NonnegativeConeT(12)];
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
+        .map_err(|e| GripError::Solver(format!("{e:?}")))?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            return Err(GripError::Infeasible);
+        }
+        s => return Err(GripError::Solver(format!("{s:?}"))),
+    }
+    let x = &solver.solution.x;
+    // s ≤ 0 means no squeeze with every finger pushing exists (the zero force is the
+    // only internal force inside the cones).
+    if !(x[6] > 1e-6) {
+        return Err(GripError::Infeasible);
+    }
+    let normal = [x[0], x[2], x[4]];
+    let max = normal.iter().copied().fold(f64::MIN, f64::max);
+    Ok(normal.map(|f| f / max))
+}

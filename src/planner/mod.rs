@@ -37,7 +37,7 @@ pub use focus::{
     ChebyshevBall, Focus, FocusPiece, HalfPlane, LpError, MAX_EXACT_PLANES, MAX_PIECE_PLANES,
     best_focus, chebyshev_clarabel, chebyshev_exact, focus_pieces,
 };
-pub use grip::{GripError, GripForces, GripObjective, Wrench2, grip_forces};
+pub use grip::{GripError, GripForces, GripObjective, Wrench2, even_squeeze, grip_forces};
 pub use map::{
     ClosureFlags, ContactAnalysis, ContactPoint, Grasp, GraspEvaluation, GraspMap, PlannerError,
     PlannerInput, RejectedGrasp, RejectionCounts, analyse_contacts, evaluate_grasp, plan,

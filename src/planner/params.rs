@@ -44,11 +44,10 @@ pub enum PlannerParamsError {
 }
 
 /// Where contact points are placed on each grasp region.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum ContactSampling {
     /// One contact at the region's midpoint (the seed's Table 1).
-    #[default]
     Midpoint,
     /// `per_region` contacts evenly spread over the part of the region where a
     /// fingertip of radius f_r fits (from f_r to length − f_r); 1 gives the midpoint.
@@ -56,6 +55,15 @@ pub enum ContactSampling {
         /// Contacts per region (1..=64).
         per_region: usize,
     },
+}
+
+impl Default for ContactSampling {
+    /// Five contacts per region: dense enough that the best grasp is not an artefact of
+    /// midpoints (on the corpus's development half, 1 → 5 raised the held share by 8
+    /// points with the seed's ranking, and more than that with the robust one).
+    fn default() -> Self {
+        ContactSampling::Points { per_region: 5 }
+    }
 }
 
 impl ContactSampling {
@@ -199,7 +207,7 @@ impl Default for PlannerParams {
         Self {
             fingertip_radius_m: 0.005,
             friction_half_angle_deg: 17.0,
-            contact_sampling: ContactSampling::Midpoint,
+            contact_sampling: ContactSampling::default(),
             allow_shared_region: true,
             finger_order: FingerOrder::CcwRotations,
             focus_window_rho: 2.0,
@@ -231,6 +239,19 @@ fn check_real(
 }
 
 impl PlannerParams {
+    /// The seed paper's planner: one contact at each region's midpoint, ranked by the
+    /// focus ball and ε alone (no robust ranking) — the grasp map of its Table 1.
+    pub fn seed_paper() -> Self {
+        Self {
+            contact_sampling: ContactSampling::Midpoint,
+            robust: RobustParams {
+                samples: 0,
+                ..RobustParams::default()
+            },
+            ..Self::default()
+        }
+    }
+
     /// The friction half-angle in radians.
     pub fn friction_half_angle_rad(&self) -> f64 {
         self.friction_half_angle_deg.to_radians()

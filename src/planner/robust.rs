@@ -29,7 +29,8 @@ use crate::rng::SplitMix64;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobustParams {
-    /// Monte-Carlo samples per grasp (0: rank by the seed's score only).
+    /// Monte-Carlo samples per grasp (0: rank by the seed's score only). Ranking runs only
+    /// when the σ is positive.
     pub samples: usize,
     /// Tangential positioning σ per finger, metres; absent: the trial's per-finger σ
     /// (`[errors] finger_sigma_mm`), which the trial fills in before planning.
@@ -50,7 +51,7 @@ pub struct RobustParams {
 impl Default for RobustParams {
     fn default() -> Self {
         Self {
-            samples: 0,
+            samples: 64,
             sigma_m: None,
             overtravel_m: 0.005,
             seed: 0x0072_6f62_7573_7421,

@@ -35,6 +35,7 @@
 //! summary: { "trials", "modes": [ { "loop_mode", "trials", "held", "success_rate", "ci95": [lo, hi],
 //!                                   "causes": {cause: n}, "confusion": {...}, "mean_tangential_error_mm": [before, after],
 //!                                   "pushed": {"measured", "beyond_tolerance", "max_mm"} } ],
+//!           "groups": [ { "group", "scenes", "modes": [as above], "comparison" } ],  (by the scenes' `group` key, else per scene)
 //!            "comparison": null | { "difference", "z", "p_one_sided", "only_closed_held", "only_open_held",
 //!                                   "mcnemar_p_one_sided" } }
 //! ```
@@ -394,6 +395,29 @@ pub fn batch_summary_text(label: &str, summary: &crate::stats::BatchSummary) -> 
             c.only_open_held,
             c.mcnemar_p_one_sided
         );
+    }
+    if summary.groups.len() > 1 {
+        let _ = writeln!(
+            s,
+            "  per group: held (95 % CI), prediction agreement, pushed beyond tolerance"
+        );
+        for g in &summary.groups {
+            let mut line = format!("    {:<14} {:>3} scenes", g.group, g.scenes);
+            for m in &g.modes {
+                let _ = write!(
+                    line,
+                    " | {} {:>5.1} % ({:>5.1}-{:>5.1}) agree {:>5.1} % pushed {}/{}",
+                    m.loop_mode.as_str(),
+                    100.0 * m.success_rate,
+                    100.0 * m.ci95.0,
+                    100.0 * m.ci95.1,
+                    100.0 * m.confusion.agreement(),
+                    m.pushed.beyond_tolerance,
+                    m.pushed.measured
+                );
+            }
+            let _ = writeln!(s, "{line}");
+        }
     }
     s
 }

@@ -11,8 +11,8 @@ use nalgebra::{Point2, Vector2};
 use super::observer::{Phase, TrialObserver};
 use super::outcome::{ApproachResult, Cause, DriftFigures, HoldReport, Measured, Verdict};
 use crate::FINGER_COUNT;
-use crate::geometry::{Pose2, wrap_angle};
-use crate::hand::{FingerChain, JointAngles, plan_approach};
+use crate::geometry::Pose2;
+use crate::hand::{FingerChain, IkError, JointAngles, branch_jump, plan_approach};
 use crate::model::{GraspSpec, MAX_JOINTS, Model};
 use crate::tactile::{TactileFrame, TactileSensor};
 use crate::world::World;
@@ -99,12 +99,6 @@ pub fn planned_contacts(model: &Model, grasp: &GraspSpec) -> [PlannedContact; FI
     })
 }
 
-/// Whether going from joint angles `a` to `b` in one small step of the path jumps (the IK
-/// switched elbow branch): the servo would swing the finger through the workspace.
-fn flips(a: &JointAngles, b: &JointAngles) -> bool {
-    // A path step is 0.08 mm at the default speed; 0.2 rad of a joint is centimetres.
-    a.iter().zip(b).any(|(x, y)| wrap_angle(y - x).abs() > 0.2)
-}
 
 /// The hand's kinematic calibration error: per fingertip, where it physically is less
 /// where the hand's kinematic model puts it. The trial draws it; the hand cannot see it:
@@ -282,10 +276,10 @@ impl<'m> Execution<'m> {
                 t.approach_clearance_m,
                 t.approach_overtravel_m,
             )
-            .map_err(|(what, e)| {
+            .map_err(|e| {
                 Box::new(HoldReport::early(
                     Cause::Unreachable,
-                    format!("{} {what}: {e}", finger.name),
+                    format!("{} approach: {e}", finger.name),
                 ))
             })?;
             preshape[i] = plan.preshape.angles;
@@ -351,7 +345,7 @@ impl<'m> Execution<'m> {
                     self.distal[finger],
                     &q,
                 ) {
-                    Ok(sol) if !flips(&q, &sol.angles) => q = sol.angles,
+                    Ok(sol) if !branch_jump(&q, &sol.angles) => q = sol.angles,
                     _ => return false,
                 }
             }
@@ -553,7 +547,7 @@ impl<'m> Execution<'m> {
 
     /// The joint angles that put finger `i` at the believed point `target` from its
     /// present command, or why not: out of reach, or the other elbow branch (the servo
-    /// would swing the finger through the workspace, see [`flips`]).
+    /// would swing the finger through the workspace, see [`branch_jump`]).
     fn ik_step(&self, i: usize, target: Point2<f64>) -> Result<JointAngles, String> {
         self.chains[i]
             .inverse_at_distal_angle(
@@ -563,8 +557,8 @@ impl<'m> Execution<'m> {
             )
             .map_err(|e| e.to_string())
             .and_then(|sol| {
-                if flips(&self.command[i], &sol.angles) {
-                    Err("the path needs the other elbow branch (a joint would jump)".into())
+                if branch_jump(&self.command[i], &sol.angles) {
+                    Err(IkError::BranchJump.to_string())
                 } else {
                     Ok(sol.angles)
                 }

@@ -26,28 +26,37 @@ pub fn squeeze_forces_for(
     .collect()
 }
 
+/// The share of the contact friction (μ) the squeeze itself may use: the rest is left for
+/// the disturbances of the hold test.
+pub const SQUEEZE_FRICTION_SHARE: f64 = 0.5;
+
 /// Normal-force magnitudes (largest = 1) for the squeeze: an internal force, so the object
-/// stays in equilibrium without load, that leans on friction as little as possible.
+/// stays in equilibrium without load.
 ///
-/// The frictionless balance of the three normals when one exists; otherwise the planner's
-/// grip-force program (clarabel) at the smallest friction half-angle that admits a balance
-/// (found by bisection), with a 20 % margin below the real friction; equal forces when
-/// even the real friction admits none (the grasp is not force closure, and physics says so).
+/// The most even squeeze that leans on at most [`SQUEEZE_FRICTION_SHARE`] of the friction
+/// ([`crate::planner::even_squeeze`]); when the contacts admit none, the frictionless
+/// balance of the three normals, or else the planner's grip-force program (clarabel) at
+/// the smallest friction half-angle that admits a balance (found by bisection), with a
+/// 20 % margin below the real friction; equal forces when even the real friction admits
+/// none (the grasp is not force closure, and physics says so).
 fn squeeze_forces(
     contacts: &[PlannedContact],
     com: Point2<f64>,
     r_tip: f64,
     mu: f64,
 ) -> [f64; FINGER_COUNT] {
-    if let Some(f) = balanced_normal_forces(contacts, com, r_tip) {
-        return f;
-    }
     let pc: [crate::planner::Contact; FINGER_COUNT] = std::array::from_fn(|i| {
         crate::planner::Contact::new(
             contacts[i].tip_at_contact + contacts[i].normal * r_tip,
             contacts[i].normal,
         )
     });
+    if let Ok(f) = crate::planner::even_squeeze(&pc, com, (SQUEEZE_FRICTION_SHARE * mu).atan()) {
+        return f;
+    }
+    if let Some(f) = balanced_normal_forces(contacts, com, r_tip) {
+        return f;
+    }
     let grip = |alpha: f64| {
         crate::planner::grip_forces(
             &pc,

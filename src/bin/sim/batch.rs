@@ -102,7 +102,14 @@ pub fn run_batch_cli(
                       label: &str,
                       entries: &[BatchEntry]|
      -> anyhow::Result<()> {
-        let summary = grasplab::stats::summarise(entries);
+        let group_of = |scene: &str| {
+            models
+                .iter()
+                .find(|m| m.name == scene)
+                .and_then(|m| m.group.clone())
+                .unwrap_or_else(|| scene.to_string())
+        };
+        let summary = grasplab::stats::summarise_by(entries, group_of);
         let seed = args.seed.unwrap_or(models[0].seed);
         let (json, csv) =
             grasplab::report::write_batch_results(&dir, models, seed, entries, &summary)
