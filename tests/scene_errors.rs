@@ -124,7 +124,11 @@ fn zero_area_polygon_is_rejected() {
 #[test]
 fn nan_and_negative_mass_are_rejected() {
     let dir = box_dir("mass");
-    for (bad, why) in [("nan", "finite"), ("-1.0", "> 0"), ("0.0", "> 0")] {
+    for (bad, why) in [
+        ("nan", "finite"),
+        ("-1.0", "must lie in [0.001, 50] kg, got -1"),
+        ("0.0", "must lie in [0.001, 50] kg, got 0"),
+    ] {
         let text = format!(
             "[object]\nasset = \"box.toml\"\nmass_kg = {bad}\n[hand]\nasset = \"hand.toml\"\n"
         );

@@ -54,6 +54,7 @@ fn invalid(field: &'static str, reason: impl Into<String>) -> CameraModelError {
 #[serde(deny_unknown_fields, default)]
 pub struct CameraPose {
     /// World point (metres) seen at the centre of the frame.
+    #[serde(deserialize_with = "crate::strict::array")]
     pub centre_m: [f64; 2],
     /// Direction of the image `+u` axis, counter-clockwise from world `+x`, degrees.
     pub rotation_deg: f64,
@@ -175,10 +176,22 @@ fn finite(field: &'static str, v: f64) -> Result<f64, CameraModelError> {
     }
 }
 
-fn in_range(field: &'static str, v: f64, lo: f64, hi: f64) -> Result<(), CameraModelError> {
+/// Largest frame accepted in pixels (2048 x 2048): vision holds several planes of it.
+pub const MAX_FRAME_PIXELS: u64 = 1 << 22;
+
+fn in_range(
+    field: &'static str,
+    v: f64,
+    lo: f64,
+    hi: f64,
+    unit: &str,
+) -> Result<(), CameraModelError> {
     finite(field, v)?;
     if v < lo || v > hi {
-        return Err(invalid(field, format!("must lie in [{lo}, {hi}], got {v}")));
+        return Err(invalid(
+            field,
+            format!("must lie in [{lo}, {hi}]{unit}, got {v}"),
+        ));
     }
     Ok(())
 }
@@ -194,37 +207,74 @@ impl CameraModel {
                 ));
             }
         }
-        finite("pixel_pitch_mm", self.pixel_pitch_mm)?;
-        if !(self.pixel_pitch_mm > 0.0 && self.pixel_pitch_mm <= 100.0) {
+        let pixels = u64::from(self.width_px) * u64::from(self.height_px);
+        if pixels > MAX_FRAME_PIXELS {
             return Err(invalid(
-                "pixel_pitch_mm",
-                format!("must lie in (0, 100], got {}", self.pixel_pitch_mm),
+                "width_px",
+                format!(
+                    "the frame is {}x{} = {pixels} px; at most {MAX_FRAME_PIXELS} px in all",
+                    self.width_px, self.height_px
+                ),
             ));
         }
-        finite("pose.centre_m[0]", self.pose.centre_m[0])?;
-        finite("pose.centre_m[1]", self.pose.centre_m[1])?;
-        finite("pose.rotation_deg", self.pose.rotation_deg)?;
+        finite("pixel_pitch_mm", self.pixel_pitch_mm)?;
+        if !(self.pixel_pitch_mm >= 1e-3 && self.pixel_pitch_mm <= 100.0) {
+            return Err(invalid(
+                "pixel_pitch_mm",
+                format!("must lie in [0.001, 100] mm, got {}", self.pixel_pitch_mm),
+            ));
+        }
+        // The view centre on the table the hand works on (±1 m).
+        in_range("pose.centre_m[0]", self.pose.centre_m[0], -1.0, 1.0, " m")?;
+        in_range("pose.centre_m[1]", self.pose.centre_m[1], -1.0, 1.0, " m")?;
+        in_range(
+            "pose.rotation_deg",
+            self.pose.rotation_deg,
+            -360.0,
+            360.0,
+            " deg",
+        )?;
         if let Some(c) = &self.calibration_error {
-            in_range("calibration_error.dx_mm", c.dx_mm, -1000.0, 1000.0)?;
-            in_range("calibration_error.dy_mm", c.dy_mm, -1000.0, 1000.0)?;
-            in_range("calibration_error.dtheta_deg", c.dtheta_deg, -180.0, 180.0)?;
+            in_range("calibration_error.dx_mm", c.dx_mm, -1000.0, 1000.0, " mm")?;
+            in_range("calibration_error.dy_mm", c.dy_mm, -1000.0, 1000.0, " mm")?;
+            in_range(
+                "calibration_error.dtheta_deg",
+                c.dtheta_deg,
+                -180.0,
+                180.0,
+                " deg",
+            )?;
         }
         let s = &self.sensor;
-        in_range("sensor.noise_sigma_grey", s.noise_sigma_grey, 0.0, 128.0)?;
+        in_range(
+            "sensor.noise_sigma_grey",
+            s.noise_sigma_grey,
+            0.0,
+            128.0,
+            " grey levels",
+        )?;
         in_range(
             "sensor.salt_pepper_fraction",
             s.salt_pepper_fraction,
             0.0,
             0.5,
+            "",
         )?;
-        in_range("sensor.blur_sigma_px", s.blur_sigma_px, 0.0, 10.0)?;
+        in_range("sensor.blur_sigma_px", s.blur_sigma_px, 0.0, 10.0, " px")?;
         in_range(
             "sensor.lighting_gradient_grey",
             s.lighting_gradient_grey,
             -255.0,
             255.0,
+            " grey levels",
         )?;
-        finite("sensor.lighting_direction_deg", s.lighting_direction_deg)?;
+        in_range(
+            "sensor.lighting_direction_deg",
+            s.lighting_direction_deg,
+            -360.0,
+            360.0,
+            " deg",
+        )?;
         let i = &self.intensities;
         if i.object.abs_diff(i.background) < MIN_OBJECT_CONTRAST_GREY {
             return Err(invalid(

@@ -1,4 +1,9 @@
-//! Small validators that turn a bad number into a [`ModelError::Invalid`] naming file and key.
+//! Small validators that turn a bad number into a [`ModelError::Invalid`] naming the file,
+//! the dotted key, the value, the unit and the accepted range.
+//!
+//! Every numeric key of a scene or asset has a range of physically meaningful values,
+//! not only "finite" or "positive": a 1e300 kg object or a 1e9 s hold parsed, ran, and
+//! reported an outcome that meant nothing (or never finished).
 
 use std::path::Path;
 
@@ -8,6 +13,25 @@ use super::ModelError;
 pub(crate) struct Check<'a> {
     pub path: &'a Path,
     pub prefix: String,
+}
+
+/// A number for a message: plain when readable, scientific when very large or small.
+pub(crate) fn num(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-3..1e6).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// `" mm"` for a unit, nothing for a pure number.
+fn unit_suffix(unit: &str) -> String {
+    if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
 }
 
 impl<'a> Check<'a> {
@@ -30,46 +54,101 @@ impl<'a> Check<'a> {
         ModelError::invalid(self.path, self.key(name), reason)
     }
 
-    pub fn finite(&self, name: &str, v: f64) -> Result<f64, ModelError> {
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(self.err(name, format!("must be a finite number, got {v}")))
+    fn bounded(
+        &self,
+        name: &str,
+        v: f64,
+        lo: f64,
+        lo_open: bool,
+        hi: f64,
+        unit: &str,
+    ) -> Result<f64, ModelError> {
+        let ok = v.is_finite() && (if lo_open { v > lo } else { v >= lo }) && v <= hi;
+        if ok {
+            return Ok(v);
         }
+        let range = format!(
+            "{}{}, {}]{}",
+            if lo_open { "(" } else { "[" },
+            num(lo),
+            num(hi),
+            unit_suffix(unit)
+        );
+        let reason = if v.is_finite() {
+            format!("must lie in {range}, got {}", num(v))
+        } else {
+            format!("must be a finite number in {range}, got {v}")
+        };
+        Err(self.err(name, reason))
     }
 
-    pub fn positive(&self, name: &str, v: f64) -> Result<f64, ModelError> {
-        self.finite(name, v)?;
-        if v > 0.0 {
-            Ok(v)
-        } else {
-            Err(self.err(name, format!("must be > 0, got {v}")))
-        }
+    /// `v` in the closed interval [lo, hi] (in `unit`).
+    pub fn range(
+        &self,
+        name: &str,
+        v: f64,
+        lo: f64,
+        hi: f64,
+        unit: &str,
+    ) -> Result<f64, ModelError> {
+        self.bounded(name, v, lo, false, hi, unit)
     }
 
-    pub fn non_negative(&self, name: &str, v: f64) -> Result<f64, ModelError> {
-        self.finite(name, v)?;
-        if v >= 0.0 {
-            Ok(v)
-        } else {
-            Err(self.err(name, format!("must be >= 0, got {v}")))
-        }
+    /// `v` in (lo, hi] (in `unit`): a quantity that must not vanish.
+    pub fn above(
+        &self,
+        name: &str,
+        v: f64,
+        lo: f64,
+        hi: f64,
+        unit: &str,
+    ) -> Result<f64, ModelError> {
+        self.bounded(name, v, lo, true, hi, unit)
     }
 
-    pub fn range(&self, name: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ModelError> {
-        self.finite(name, v)?;
+    /// Each element of `v` in [lo, hi] (in `unit`); the key names the element.
+    pub fn pair(
+        &self,
+        name: &str,
+        v: [f64; 2],
+        lo: f64,
+        hi: f64,
+        unit: &str,
+    ) -> Result<[f64; 2], ModelError> {
+        for (i, &x) in v.iter().enumerate() {
+            self.range(&format!("{name}[{i}]"), x, lo, hi, unit)?;
+        }
+        Ok(v)
+    }
+
+    /// An integer count in [lo, hi].
+    pub fn count(&self, name: &str, v: usize, lo: usize, hi: usize) -> Result<usize, ModelError> {
         if (lo..=hi).contains(&v) {
             Ok(v)
         } else {
             Err(self.err(name, format!("must lie in [{lo}, {hi}], got {v}")))
         }
     }
+}
 
-    pub fn finite2(&self, name: &str, v: [f64; 2]) -> Result<[f64; 2], ModelError> {
-        if v.iter().all(|x| x.is_finite()) {
-            Ok(v)
-        } else {
-            Err(self.err(name, format!("must be two finite numbers, got {v:?}")))
-        }
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_give_value_unit_and_range() {
+        let c = Check::new(Path::new("s.toml"), "object");
+        let e = c.above("mass_kg", 1e300, 0.0, 50.0, "kg").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "s.toml: `object.mass_kg`: must lie in (0, 50] kg, got 1e300"
+        );
+        let e = c.range("x", f64::NAN, -1.0, 1.0, "").unwrap_err();
+        assert!(
+            e.to_string().contains("finite number in [-1, 1], got NaN"),
+            "{e}"
+        );
+        assert_eq!(c.range("x", 1.0, 1.0, 1.0, "").unwrap(), 1.0);
+        assert!(c.above("x", 0.0, 0.0, 1.0, "").is_err());
     }
 }

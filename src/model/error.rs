@@ -11,13 +11,14 @@ use crate::geometry::PolygonError;
 /// Every variant names the file; validation errors also name the key and the reason.
 #[derive(Debug, Error)]
 pub enum ModelError {
-    /// The file could not be read.
-    #[error("{path}: cannot read file: {cause}")]
+    /// The file could not be read: missing, not a regular file, too large, not UTF-8.
+    #[error("{path}: {cause}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// The operating-system error.
-        cause: std::io::Error,
+        /// Why (the read is refused before opening anything but a regular file of at
+        /// most [`crate::fsio::MAX_TOML_BYTES`]).
+        cause: crate::fsio::ReadError,
     },
     /// The file is not valid TOML, or a key is unknown, missing or of the wrong type.
     #[error("{path}:{line}:{column}: {message}")]
@@ -67,19 +68,104 @@ impl ModelError {
         }
     }
 
+    /// Says that the file was read as the `role` asset that `key` of `scene` names: a
+    /// scene given where an object asset belongs otherwise reads as a bare "unknown
+    /// field" in the wrong file.
+    pub(crate) fn as_asset(self, role: &str, scene: &std::path::Path, key: &str) -> Self {
+        match self {
+            Self::Parse {
+                path,
+                line,
+                column,
+                message,
+            } => Self::Parse {
+                message: format!(
+                    "while reading {role} asset {} (named by `{key}` in {}): {message}",
+                    path.display(),
+                    scene.display()
+                ),
+                path,
+                line,
+                column,
+            },
+            other => other,
+        }
+    }
+
     /// Converts a TOML error into [`ModelError::Parse`] with line and column.
     pub(crate) fn from_toml(path: &std::path::Path, text: &str, err: &toml::de::Error) -> Self {
         let (line, column) = err
             .span()
             .map(|span| line_column(text, span.start))
             .unwrap_or((0, 0));
+        let mut message = err.message().trim().to_string();
+        // The parser names unknown and missing keys, not the key of a value of the wrong
+        // type or length: recover it from the text at the value.
+        if let Some(key) = err.span().and_then(|span| key_at(text, span.start))
+            && !message.contains(&format!("`{}`", key.rsplit('.').next().unwrap_or(&key)))
+        {
+            message = format!("`{key}`: {message}");
+        }
         Self::Parse {
             path: path.to_path_buf(),
             line,
             column,
-            message: err.message().trim().to_string(),
+            message,
         }
     }
+}
+
+/// The dotted key whose value starts at `offset`, when the value is on the key's line:
+/// the last `key =` before it on that line (inside inline tables too), prefixed with the
+/// last `[table]` header above it.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let before = text.get(..offset)?;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let prefix = &before[line_start..];
+    let eq = prefix.rfind('=')?;
+    // What follows the `=` up to the value may only be whitespace and array openers.
+    if !prefix[eq + 1..]
+        .chars()
+        .all(|c| c.is_whitespace() || c == '[')
+    {
+        return None;
+    }
+    let head = prefix[..eq].trim_end();
+    let start = head
+        .rfind(|c: char| c == '{' || c == ',' || c.is_whitespace())
+        .map_or(0, |i| i + 1);
+    let key = head[start..].trim_matches('"');
+    let is_key = !key.is_empty()
+        && key
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+    if !is_key {
+        return None;
+    }
+    // Inside an inline table (`contacts = [{ normal = ... }]`): the line's first key too.
+    let key = match head[..start].find('=') {
+        Some(e) if head[..start].contains('{') => {
+            let outer = head[..e].trim().trim_matches('"');
+            format!("{outer}.{key}")
+        }
+        _ => key.to_string(),
+    };
+    let table = before[..line_start].lines().rev().find_map(|l| {
+        let l = l.trim();
+        l.starts_with('[').then(|| {
+            l.trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_string()
+        })
+    });
+    Some(match table {
+        Some(t) if !t.is_empty() => format!("{t}.{key}"),
+        _ => key,
+    })
 }
 
 /// 1-based line and column of a byte offset.
@@ -91,11 +177,14 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
-/// Reads a whole file, mapping the error to [`ModelError::Io`].
+/// Reads a whole scene or asset file (a regular file of at most
+/// [`crate::fsio::MAX_TOML_BYTES`]), mapping the error to [`ModelError::Io`].
 pub(crate) fn read_file(path: &std::path::Path) -> Result<String, ModelError> {
-    std::fs::read_to_string(path).map_err(|cause| ModelError::Io {
-        path: path.to_path_buf(),
-        cause,
+    crate::fsio::read_text_capped(path, crate::fsio::MAX_TOML_BYTES).map_err(|cause| {
+        ModelError::Io {
+            path: path.to_path_buf(),
+            cause,
+        }
     })
 }
 
@@ -109,6 +198,20 @@ pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_key_of_a_value_is_recovered() {
+        let t = "name = \"x\"\n[object]\nposition_mm = [1, 2, 3]\n";
+        let at = t.find("[1").unwrap();
+        assert_eq!(super::key_at(t, at).as_deref(), Some("object.position_mm"));
+        let t = "[grasp]\ncontacts = [{point_mm = [3, 3], normal = [0, 1, 2]}]\n";
+        let at = t.find("[0, 1").unwrap();
+        assert_eq!(
+            super::key_at(t, at).as_deref(),
+            Some("grasp.contacts.normal")
+        );
+        assert_eq!(super::key_at("a = 1\n", 0), None);
+    }
+
     #[test]
     fn line_column_counts_from_one() {
         assert_eq!(super::line_column("ab\ncd", 0), (1, 1));

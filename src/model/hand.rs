@@ -89,6 +89,7 @@ struct HandAssetFile {
 struct TactileFile {
     rows: usize,
     cols: usize,
+    #[serde(deserialize_with = "crate::strict::array")]
     size_mm: [f64; 2],
     frame_rate_hz: f64,
     supersampling: usize,
@@ -181,19 +182,31 @@ fn tactile_model(path: &Path, f: &TactileFile) -> Result<TactileModel, ModelErro
             format!("must lie in 1..=16, got {}", f.supersampling),
         ));
     }
-    let w = c.positive("size_mm[0]", f.size_mm[0])? * 1e-3;
-    let h = c.positive("size_mm[1]", f.size_mm[1])? * 1e-3;
-    let rate = c.positive("frame_rate_hz", f.frame_rate_hz)?;
+    let w = c.above("size_mm[0]", f.size_mm[0], 0.0, 100.0, "mm")? * 1e-3;
+    let h = c.above("size_mm[1]", f.size_mm[1], 0.0, 100.0, "mm")? * 1e-3;
+    let rate = c.range("frame_rate_hz", f.frame_rate_hz, 0.1, 1e4, "Hz")?;
     let p = Check::new(path, "tactile.pressure");
     let pressure = PressureLaw {
-        stiffness_pa_per_m_n: p
-            .positive("stiffness_pa_per_m_n", f.pressure.stiffness_pa_per_m_n)?,
-        exponent: p.range("exponent", f.pressure.exponent, 0.0, 10.0)?,
-        indentation_m: p.positive("indentation_mm", f.pressure.indentation_mm)? * 1e-3,
-        layer_radius_m: p.positive("layer_radius_mm", f.pressure.layer_radius_mm)? * 1e-3,
+        stiffness_pa_per_m_n: p.above(
+            "stiffness_pa_per_m_n",
+            f.pressure.stiffness_pa_per_m_n,
+            0.0,
+            1e15,
+            "Pa/mⁿ",
+        )?,
+        exponent: p.range("exponent", f.pressure.exponent, 0.0, 10.0, "")?,
+        indentation_m: p.above("indentation_mm", f.pressure.indentation_mm, 0.0, 50.0, "mm")?
+            * 1e-3,
+        layer_radius_m: p.above(
+            "layer_radius_mm",
+            f.pressure.layer_radius_mm,
+            0.0,
+            1e4,
+            "mm",
+        )? * 1e-3,
     };
     let s = Check::new(path, "tactile.sensor");
-    let sat = s.non_negative("saturation_kpa", f.sensor.saturation_kpa)?;
+    let sat = s.range("saturation_kpa", f.sensor.saturation_kpa, 0.0, 1e5, "kPa")?;
     if f.sensor.quantization_bits > 24 {
         return Err(s.err(
             "quantization_bits",
@@ -204,13 +217,14 @@ fn tactile_model(path: &Path, f: &TactileFile) -> Result<TactileModel, ModelErro
         ));
     }
     let noise = SensorNoise {
-        gain_sigma: s.non_negative("gain_sigma", f.sensor.gain_sigma)?,
-        crosstalk: s.range("crosstalk", f.sensor.crosstalk, 0.0, 0.25)?,
-        noise_sigma_pa: s.non_negative("noise_sigma_kpa", f.sensor.noise_sigma_kpa)? * 1e3,
-        dead_fraction: s.range("dead_fraction", f.sensor.dead_fraction, 0.0, 1.0)?,
+        gain_sigma: s.range("gain_sigma", f.sensor.gain_sigma, 0.0, 1.0, "(relative)")?,
+        crosstalk: s.range("crosstalk", f.sensor.crosstalk, 0.0, 0.25, "")?,
+        noise_sigma_pa: s.range("noise_sigma_kpa", f.sensor.noise_sigma_kpa, 0.0, 1e4, "kPa")?
+            * 1e3,
+        dead_fraction: s.range("dead_fraction", f.sensor.dead_fraction, 0.0, 1.0, "")?,
         saturation_pa: (sat > 0.0).then_some(sat * 1e3),
         quantization_bits: (f.sensor.quantization_bits > 0).then_some(f.sensor.quantization_bits),
-        full_scale_pa: s.positive("full_scale_kpa", f.sensor.full_scale_kpa)? * 1e3,
+        full_scale_pa: s.above("full_scale_kpa", f.sensor.full_scale_kpa, 0.0, 1e5, "kPa")? * 1e3,
     };
     Ok(TactileModel {
         rows: f.rows,
@@ -250,9 +264,11 @@ struct MotorFile {
 #[serde(deny_unknown_fields)]
 struct FingerFile {
     name: String,
+    #[serde(deserialize_with = "crate::strict::array")]
     base_mm: [f64; 2],
     base_angle_deg: f64,
     links_mm: Vec<f64>,
+    #[serde(deserialize_with = "crate::strict::vec_of_arrays")]
     limits_deg: Vec<[f64; 2]>,
 }
 
@@ -343,22 +359,48 @@ impl HandModel {
     pub fn parse(path: &Path, text: &str) -> Result<Self, ModelError> {
         let f: HandAssetFile = error::parse_toml(path, text)?;
         let c = Check::new(path, "");
-        let fingertip_radius_m = c.positive("fingertip_radius_mm", f.fingertip_radius_mm)? * 1e-3;
-        let link_mass = c.positive("link_mass_kg_per_m", f.link_mass_kg_per_m)?;
-        let fingertip_mass_kg = c.positive("fingertip_mass_kg", f.fingertip_mass_kg)?;
+        // Ranges of a hand of fingers: millimetre fingertips, links of grams per metre
+        // to a few kilograms, servos of N·m.
+        let fingertip_radius_m = c.range(
+            "fingertip_radius_mm",
+            f.fingertip_radius_mm,
+            0.5,
+            50.0,
+            "mm",
+        )? * 1e-3;
+        let link_mass = c.range(
+            "link_mass_kg_per_m",
+            f.link_mass_kg_per_m,
+            1e-3,
+            100.0,
+            "kg/m",
+        )?;
+        let fingertip_mass_kg =
+            c.range("fingertip_mass_kg", f.fingertip_mass_kg, 1e-4, 10.0, "kg")?;
         let dev = c.range(
             "max_approach_deviation_deg",
             f.max_approach_deviation_deg,
             0.0,
             90.0,
+            "deg",
         )?;
         let m = Check::new(path, "motor");
         let motor = MotorModel {
-            stiffness_nm_per_rad: m
-                .positive("stiffness_nm_per_rad", f.motor.stiffness_nm_per_rad)?,
-            damping_nms_per_rad: m
-                .non_negative("damping_nms_per_rad", f.motor.damping_nms_per_rad)?,
-            max_torque_nm: m.positive("max_torque_nm", f.motor.max_torque_nm)?,
+            stiffness_nm_per_rad: m.range(
+                "stiffness_nm_per_rad",
+                f.motor.stiffness_nm_per_rad,
+                1e-3,
+                1e4,
+                "N·m/rad",
+            )?,
+            damping_nms_per_rad: m.range(
+                "damping_nms_per_rad",
+                f.motor.damping_nms_per_rad,
+                0.0,
+                1e3,
+                "N·m·s/rad",
+            )?,
+            max_torque_nm: m.range("max_torque_nm", f.motor.max_torque_nm, 1e-3, 1e3, "N·m")?,
         };
         if f.fingers.len() != FINGER_COUNT {
             return Err(c.err(
@@ -372,8 +414,8 @@ impl HandModel {
         let mut fingers = Vec::with_capacity(FINGER_COUNT);
         for (i, ff) in f.fingers.iter().enumerate() {
             let fc = Check::new(path, &format!("fingers[{i}]"));
-            let base = fc.finite2("base_mm", ff.base_mm)?;
-            let base_angle = fc.finite("base_angle_deg", ff.base_angle_deg)?;
+            let base = fc.pair("base_mm", ff.base_mm, -500.0, 500.0, "mm")?;
+            let base_angle = fc.range("base_angle_deg", ff.base_angle_deg, -360.0, 360.0, "deg")?;
             if !(2..=MAX_JOINTS).contains(&ff.links_mm.len()) {
                 return Err(fc.err(
                     "links_mm",
@@ -395,9 +437,9 @@ impl HandModel {
             }
             let mut links = Vec::with_capacity(ff.links_mm.len());
             for (j, (&len, lim)) in ff.links_mm.iter().zip(&ff.limits_deg).enumerate() {
-                let len = fc.positive(&format!("links_mm[{j}]"), len)? * 1e-3;
+                let len = fc.range(&format!("links_mm[{j}]"), len, 1.0, 500.0, "mm")? * 1e-3;
                 let key = format!("limits_deg[{j}]");
-                let lim = fc.finite2(&key, *lim)?;
+                let lim = fc.pair(&key, *lim, -180.0, 180.0, "deg")?;
                 if !(lim[0] < lim[1] && lim[0] >= -180.0 && lim[1] <= 180.0) {
                     return Err(fc.err(
                         &key,
@@ -419,6 +461,23 @@ impl HandModel {
                 base_angle_rad: base_angle.to_radians(),
                 links,
             });
+        }
+        // Two fingers on one base would fold their fingertips into each other.
+        for i in 0..fingers.len() {
+            for j in 0..i {
+                let d = (fingers[i].base_in_palm - fingers[j].base_in_palm).norm();
+                if d < 2.0 * fingertip_radius_m {
+                    return Err(Check::new(path, &format!("fingers[{i}]")).err(
+                        "base_mm",
+                        format!(
+                            "lies {:.2} mm from fingers[{j}]'s base; finger bases must be at \
+                             least two fingertip radii ({:.1} mm) apart",
+                            d * 1e3,
+                            2.0 * fingertip_radius_m * 1e3
+                        ),
+                    ));
+                }
+            }
         }
         let tactile = tactile_model(path, &f.tactile)?;
         Ok(Self {

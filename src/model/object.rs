@@ -30,6 +30,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Point2;
 use serde::Deserialize;
 
+use super::check::{Check, num};
 use super::{ModelError, error};
 use crate::geometry::Polygon;
 
@@ -39,10 +40,27 @@ struct ObjectAssetFile {
     name: String,
     #[serde(default)]
     description: String,
+    #[serde(default, deserialize_with = "crate::strict::option_vec_of_arrays")]
     vertices_mm: Option<Vec<[f64; 2]>>,
     image: Option<String>,
     mm_per_px: Option<f64>,
 }
+
+/// The most vertices an outline may have: the corpus's smooth outlines have up to 5000,
+/// and validating and decomposing 100 000 took 21 s before every trial failed on a
+/// degenerate piece.
+pub const MAX_VERTICES: usize = 20_000;
+
+/// Vertex coordinates lie within this distance of the asset origin on each axis, mm.
+pub const MAX_COORDINATE_MM: f64 = 1000.0;
+
+/// The outline's extent (the longer side of its bounding box) lies in this range, mm: below
+/// it no fingertip (millimetres) and no camera pixel (0.625 mm) resolves the object, above
+/// it no hand of the testbed (a 95 mm reach) spans it.
+pub const EXTENT_MM: (f64, f64) = (1.0, 1000.0);
+
+/// Accepted silhouette scales, mm per pixel.
+pub const MM_PER_PX: (f64, f64) = (1e-3, 10.0);
 
 /// A loaded object asset: its polygon in metres in the body frame.
 #[derive(Debug, Clone)]
@@ -119,6 +137,25 @@ impl ObjectAsset {
         let mut holes = (0, 0.0);
         let polygon = match (&file.vertices_mm, &file.image, file.mm_per_px) {
             (Some(v), None, None) => {
+                let c = Check::new(path, "");
+                if v.len() > MAX_VERTICES {
+                    return Err(c.err(
+                        "vertices_mm",
+                        format!(
+                            "has {} vertices, more than the {MAX_VERTICES} accepted; simplify the outline",
+                            v.len()
+                        ),
+                    ));
+                }
+                for (i, p) in v.iter().enumerate() {
+                    c.pair(
+                        &format!("vertices_mm[{i}]"),
+                        *p,
+                        -MAX_COORDINATE_MM,
+                        MAX_COORDINATE_MM,
+                        "mm",
+                    )?;
+                }
                 let vertices = v
                     .iter()
                     .map(|v| Point2::new(v[0] * 1e-3, v[1] * 1e-3))
@@ -130,6 +167,8 @@ impl ObjectAsset {
                 })?
             }
             (None, Some(image), Some(scale)) => {
+                let c = Check::new(path, "");
+                c.range("mm_per_px", scale, MM_PER_PX.0, MM_PER_PX.1, "mm/px")?;
                 let dir = path.parent().unwrap_or(Path::new("."));
                 let s = crate::vision::asset::silhouette_from_png(dir.join(image), scale)
                     .map_err(|e| ModelError::invalid(path, "image", e.to_string()))?;
@@ -151,6 +190,12 @@ impl ObjectAsset {
                 ));
             }
         };
+        let key = if file.image.is_some() {
+            "image"
+        } else {
+            "vertices_mm"
+        };
+        check_extent(path, key, &polygon)?;
         Ok(Self::with_notes(
             file.name,
             file.description,
@@ -158,6 +203,31 @@ impl ObjectAsset {
             polygon,
             holes.0,
             holes.1,
+        ))
+    }
+}
+
+/// The outline's size must be one a fingertip can grasp and a camera can see (see
+/// [`EXTENT_MM`]).
+fn check_extent(path: &Path, key: &str, polygon: &Polygon) -> Result<(), ModelError> {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for v in polygon.vertices() {
+        lo = [lo[0].min(v.x), lo[1].min(v.y)];
+        hi = [hi[0].max(v.x), hi[1].max(v.y)];
+    }
+    let extent_mm = (hi[0] - lo[0]).max(hi[1] - lo[1]) * 1e3;
+    if (EXTENT_MM.0..=EXTENT_MM.1).contains(&extent_mm) {
+        Ok(())
+    } else {
+        Err(ModelError::invalid(
+            path,
+            key,
+            format!(
+                "the outline is {} mm across; it must lie in [{}, {}] mm",
+                num(extent_mm),
+                EXTENT_MM.0,
+                EXTENT_MM.1
+            ),
         ))
     }
 }

@@ -50,7 +50,7 @@ struct SceneFile {
 #[serde(deny_unknown_fields)]
 struct ObjectSection {
     asset: String,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::strict::array")]
     position_mm: [f64; 2],
     #[serde(default)]
     angle_deg: f64,
@@ -64,7 +64,7 @@ struct ObjectSection {
 #[serde(deny_unknown_fields)]
 struct HandSection {
     asset: String,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::strict::array")]
     palm_position_mm: [f64; 2],
     #[serde(default)]
     palm_angle_deg: f64,
@@ -218,7 +218,9 @@ struct GraspSection {
 struct ContactSpecFile {
     edge: Option<usize>,
     at: Option<f64>,
+    #[serde(default, deserialize_with = "crate::strict::option_array")]
     point_mm: Option<[f64; 2]>,
+    #[serde(default, deserialize_with = "crate::strict::option_array")]
     normal: Option<[f64; 2]>,
 }
 
@@ -369,20 +371,64 @@ impl Model {
         let f: SceneFile = error::parse_toml(path, text)?;
         let dir = path.parent().unwrap_or(Path::new("."));
 
-        let asset = ObjectAsset::load(&dir.join(&f.object.asset))?;
+        // The name first: it becomes a directory and file names of the output.
+        let name = match f.name {
+            Some(n) => {
+                check_name(&n).map_err(|reason| ModelError::invalid(path, "name", reason))?;
+                n
+            }
+            None => {
+                let stem = path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "scene".into());
+                check_name(&stem).map_err(|reason| {
+                    ModelError::invalid(
+                        path,
+                        "name",
+                        format!("absent, and the file name `{stem}` cannot stand for it: {reason}; set `name`"),
+                    )
+                })?;
+                stem
+            }
+        };
+        let asset = ObjectAsset::load(&dir.join(&f.object.asset))
+            .map_err(|e| e.as_asset("object", path, "object.asset"))?;
         let oc = Check::new(path, "object");
-        let pos = oc.finite2("position_mm", f.object.position_mm)?;
-        let angle = oc.finite("angle_deg", f.object.angle_deg)?;
+        let pos = oc.pair(
+            "position_mm",
+            f.object.position_mm,
+            -WORKSPACE_MM,
+            WORKSPACE_MM,
+            "mm",
+        )?;
+        let angle = oc.range("angle_deg", f.object.angle_deg, -360.0, 360.0, "deg")?;
         let mass_kg = match (f.object.mass_kg, f.object.density_kg_m2) {
-            (Some(m), None) => oc.positive("mass_kg", m)?,
-            (None, Some(rho)) => oc.positive("density_kg_m2", rho)? * asset.polygon.area_m2(),
+            (Some(m), None) => oc.range("mass_kg", m, MASS_KG.0, MASS_KG.1, "kg")?,
+            (None, Some(rho)) => {
+                let m =
+                    oc.range("density_kg_m2", rho, 1e-3, 1e5, "kg/m²")? * asset.polygon.area_m2();
+                if !(MASS_KG.0..=MASS_KG.1).contains(&m) {
+                    return Err(oc.err(
+                        "density_kg_m2",
+                        format!(
+                            "gives a mass of {} kg (density × area {} mm²); the mass must lie in [{}, {}] kg",
+                            super::check::num(m),
+                            super::check::num(asset.polygon.area_m2() * 1e6),
+                            MASS_KG.0,
+                            MASS_KG.1
+                        ),
+                    ));
+                }
+                m
+            }
             (Some(_), Some(_)) => {
                 return Err(oc.err("mass_kg", "give either mass_kg or density_kg_m2, not both"));
             }
             (None, None) => return Err(oc.err("mass_kg", "missing: give mass_kg or density_kg_m2")),
         };
         let friction = match f.object.friction {
-            Some(mu) => oc.range("friction", mu, 0.0, 10.0)?,
+            Some(mu) => oc.range("friction", mu, 0.0, 10.0, "")?,
             None => 17.0_f64.to_radians().tan(),
         };
         let object = ObjectModel {
@@ -396,9 +442,22 @@ impl Model {
         };
 
         let hc = Check::new(path, "hand");
-        let hand_model = HandModel::load(&dir.join(&f.hand.asset))?;
-        let palm = hc.finite2("palm_position_mm", f.hand.palm_position_mm)?;
-        let palm_angle = hc.finite("palm_angle_deg", f.hand.palm_angle_deg)?;
+        let hand_model = HandModel::load(&dir.join(&f.hand.asset))
+            .map_err(|e| e.as_asset("hand", path, "hand.asset"))?;
+        let palm = hc.pair(
+            "palm_position_mm",
+            f.hand.palm_position_mm,
+            -WORKSPACE_MM,
+            WORKSPACE_MM,
+            "mm",
+        )?;
+        let palm_angle = hc.range(
+            "palm_angle_deg",
+            f.hand.palm_angle_deg,
+            -360.0,
+            360.0,
+            "deg",
+        )?;
         let hand = HandPlacement {
             model: hand_model,
             palm_pose: Pose2::new(
@@ -437,6 +496,22 @@ impl Model {
         planner
             .validate()
             .map_err(|e| planner_invalid(e.to_string()))?;
+        // Counts the planner leaves open: each is work per trial.
+        let pc = Check::new(path, "planner");
+        pc.count("best_count", planner.best_count, 1, 1000)?;
+        pc.count(
+            "rejected_sample_per_reason",
+            planner.rejected_sample_per_reason,
+            0,
+            100_000,
+        )?;
+        pc.count("robust.candidates", planner.robust.candidates, 1, 100_000)?;
+        pc.count(
+            "robust.hand_checked",
+            planner.robust.hand_checked,
+            0,
+            10_000,
+        )?;
         f.camera.validate().map_err(|e| ModelError::Invalid {
             path: path.to_path_buf(),
             key: format!("camera.{}", e.field),
@@ -456,11 +531,12 @@ impl Model {
         let errors = super::uncertainty::validate_errors(path, &f.errors)?;
         let closed_loop =
             super::uncertainty::validate_closed_loop(path, &f.closed_loop, &hand.model.tactile)?;
-        let name = f.name.unwrap_or_else(|| {
-            path.file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "scene".into())
-        });
+        // The camera is needed to plan (no scene grasp) and by the tactile correction (its
+        // window is the camera frame): an object it cannot see fails every trial, so say so
+        // now, naming the keys, rather than after a trial started.
+        if grasp.is_none() || closed_loop.enabled {
+            check_in_view(path, &object, &f.camera, &f.vision)?;
+        }
         Ok(Self {
             scene_path: path.to_path_buf(),
             name,
@@ -480,66 +556,213 @@ impl Model {
 
 fn validate_trial(path: &Path, t: &TrialSection) -> Result<TrialParams, ModelError> {
     let c = Check::new(path, "trial");
-    let dt = c.range("dt_s", t.dt_s, 1e-5, 0.02)?;
-    if !(1..=100).contains(&t.solver_iterations) {
-        return Err(c.err(
-            "solver_iterations",
-            format!("must lie in [1, 100], got {}", t.solver_iterations),
-        ));
-    }
-    let length_unit = c.range("length_unit_m", t.length_unit_m, 1e-4, 10.0)?;
+    let dt = c.range("dt_s", t.dt_s, 1e-5, 0.02, "s")?;
+    c.count("solver_iterations", t.solver_iterations, 1, 100)?;
+    let length_unit = c.range("length_unit_m", t.length_unit_m, 1e-4, 10.0, "m")?;
     let a = Check::new(path, "trial.approach");
     let s = Check::new(path, "trial.squeeze");
     let su = Check::new(path, "trial.support");
     let d = Check::new(path, "trial.disturbance");
     let tol = Check::new(path, "trial.tolerance");
-    if !(1..=64).contains(&t.disturbance.directions) {
-        return Err(d.err(
-            "directions",
-            format!("must lie in [1, 64], got {}", t.disturbance.directions),
-        ));
-    }
+    d.count("directions", t.disturbance.directions, 1, 64)?;
+    // Times: each phase at most a minute of simulated time; forces within what the hand's
+    // servos (N·m torques on ~0.1 m links) and the objects (grams to kilograms) make
+    // meaningful.
     let p = TrialParams {
         dt_s: dt,
         solver_iterations: t.solver_iterations,
         length_unit_m: length_unit,
-        contact_frequency_hz: c.range("contact_frequency_hz", t.contact_frequency_hz, 1.0, 1e5)?,
+        contact_frequency_hz: c.range(
+            "contact_frequency_hz",
+            t.contact_frequency_hz,
+            1.0,
+            1e5,
+            "Hz",
+        )?,
         contact_damping_ratio: c.range(
             "contact_damping_ratio",
             t.contact_damping_ratio,
             0.0,
             1e3,
+            "",
         )?,
-        approach_clearance_m: a.positive("clearance_mm", t.approach.clearance_mm)? * 1e-3,
-        approach_overtravel_m: a.positive("overtravel_mm", t.approach.overtravel_mm)? * 1e-3,
-        approach_speed_m_s: a.positive("speed_mm_s", t.approach.speed_mm_s)? * 1e-3,
-        contact_force_n: a.positive("contact_force_n", t.approach.contact_force_n)?,
-        squeeze_force_n: s.positive("force_n", t.squeeze.force_n)?,
-        squeeze_ramp_s: s.positive("ramp_s", t.squeeze.ramp_s)?,
-        squeeze_hold_s: s.non_negative("hold_s", t.squeeze.hold_s)?,
-        support_linear_damping_per_s: su
-            .non_negative("linear_damping_per_s", t.support.linear_damping_per_s)?,
-        support_angular_damping_per_s: su
-            .non_negative("angular_damping_per_s", t.support.angular_damping_per_s)?,
-        support_friction: su.range("friction", t.support.friction, 0.0, 10.0)?,
-        settle_s: su.non_negative("settle_s", t.support.settle_s)?,
-        disturbance_force_n: d.non_negative("force_n", t.disturbance.force_n)?,
-        disturbance_torque_nm: d.non_negative("torque_nm", t.disturbance.torque_nm)?,
+        approach_clearance_m: a.above("clearance_mm", t.approach.clearance_mm, 0.0, 100.0, "mm")?
+            * 1e-3,
+        approach_overtravel_m: a.above(
+            "overtravel_mm",
+            t.approach.overtravel_mm,
+            0.0,
+            100.0,
+            "mm",
+        )? * 1e-3,
+        approach_speed_m_s: a.range("speed_mm_s", t.approach.speed_mm_s, 1.0, 1000.0, "mm/s")?
+            * 1e-3,
+        contact_force_n: a.range(
+            "contact_force_n",
+            t.approach.contact_force_n,
+            1e-4,
+            10.0,
+            "N",
+        )?,
+        squeeze_force_n: s.range("force_n", t.squeeze.force_n, 1e-3, MAX_FORCE_N, "N")?,
+        squeeze_ramp_s: s.range("ramp_s", t.squeeze.ramp_s, 1e-3, MAX_PHASE_S, "s")?,
+        squeeze_hold_s: s.range("hold_s", t.squeeze.hold_s, 0.0, MAX_PHASE_S, "s")?,
+        support_linear_damping_per_s: su.range(
+            "linear_damping_per_s",
+            t.support.linear_damping_per_s,
+            0.0,
+            1e4,
+            "1/s",
+        )?,
+        support_angular_damping_per_s: su.range(
+            "angular_damping_per_s",
+            t.support.angular_damping_per_s,
+            0.0,
+            1e4,
+            "1/s",
+        )?,
+        support_friction: su.range("friction", t.support.friction, 0.0, 10.0, "")?,
+        settle_s: su.range("settle_s", t.support.settle_s, 0.0, MAX_PHASE_S, "s")?,
+        disturbance_force_n: d.range("force_n", t.disturbance.force_n, 0.0, MAX_FORCE_N, "N")?,
+        disturbance_torque_nm: d.range("torque_nm", t.disturbance.torque_nm, 0.0, 10.0, "N·m")?,
         disturbance_directions: t.disturbance.directions,
-        disturbance_ramp_s: d.positive("ramp_s", t.disturbance.ramp_s)?,
-        disturbance_hold_s: d.non_negative("hold_s", t.disturbance.hold_s)?,
-        disturbance_relax_s: d.non_negative("relax_s", t.disturbance.relax_s)?,
-        drift_tolerance_m: tol.positive("drift_mm", t.tolerance.drift_mm)? * 1e-3,
+        disturbance_ramp_s: d.range("ramp_s", t.disturbance.ramp_s, 1e-3, MAX_PHASE_S, "s")?,
+        disturbance_hold_s: d.range("hold_s", t.disturbance.hold_s, 0.0, MAX_PHASE_S, "s")?,
+        disturbance_relax_s: d.range("relax_s", t.disturbance.relax_s, 0.0, MAX_PHASE_S, "s")?,
+        drift_tolerance_m: tol.above("drift_mm", t.tolerance.drift_mm, 0.0, 100.0, "mm")? * 1e-3,
         drift_tolerance_rad: tol
-            .positive("drift_deg", t.tolerance.drift_deg)?
+            .above("drift_deg", t.tolerance.drift_deg, 0.0, 90.0, "deg")?
             .to_radians(),
-        drop_distance_m: tol.positive("drop_mm", t.tolerance.drop_mm)? * 1e-3,
-        max_speed_m_s: tol.positive("max_speed_m_s", t.tolerance.max_speed_m_s)?,
+        drop_distance_m: tol.above("drop_mm", t.tolerance.drop_mm, 0.0, 1000.0, "mm")? * 1e-3,
+        max_speed_m_s: tol.range(
+            "max_speed_m_s",
+            t.tolerance.max_speed_m_s,
+            0.01,
+            1000.0,
+            "m/s",
+        )?,
     };
     if p.drop_distance_m <= p.drift_tolerance_m {
         return Err(tol.err("drop_mm", "must exceed drift_mm"));
     }
+    // The hold test's length (squeeze, settle, every disturbance) in steps: each key may be
+    // in range while their product is hours of wall time.
+    let hold_s = p.squeeze_ramp_s
+        + p.squeeze_hold_s
+        + p.settle_s
+        + (p.disturbance_directions + 2) as f64
+            * (p.disturbance_ramp_s + p.disturbance_hold_s + p.disturbance_relax_s);
+    let steps = hold_s / p.dt_s;
+    if steps > MAX_HOLD_TEST_STEPS {
+        return Err(c.err(
+            "dt_s",
+            format!(
+                "the hold test (squeeze, settle and {} disturbances) lasts {} s of simulated \
+                 time, {} steps of {} s; at most {} steps: shorten trial.squeeze, \
+                 trial.support.settle_s or trial.disturbance times, or raise dt_s",
+                p.disturbance_directions + 2,
+                super::check::num(hold_s),
+                super::check::num(steps.round()),
+                p.dt_s,
+                super::check::num(MAX_HOLD_TEST_STEPS)
+            ),
+        ));
+    }
     Ok(p)
+}
+
+/// Positions (object, palm) lie within this distance of the origin on each axis, mm: the
+/// table the hand works on (its fingers reach about 95 mm from their bases).
+pub const WORKSPACE_MM: f64 = 1000.0;
+
+/// Accepted object masses, kg.
+const MASS_KG: (f64, f64) = (1e-3, 50.0);
+
+/// The largest squeeze or disturbance force, N.
+const MAX_FORCE_N: f64 = 100.0;
+
+/// The longest phase of the protocol (a ramp, a hold, the settling), s of simulated time.
+const MAX_PHASE_S: f64 = 60.0;
+
+/// The most physics steps the hold test may take (the default takes about 3600).
+const MAX_HOLD_TEST_STEPS: f64 = 2e6;
+
+/// The longest scene name (it names a directory and recording files).
+pub const MAX_NAME_LEN: usize = 100;
+
+/// A scene name is a file-name-safe identifier: it names the scene's output directory
+/// (`<out>/<name>/`) and its recordings, so `../x`, `/abs` or `a/b` would write
+/// outside `--out`, and `.hidden` or an empty name would hide or merge them.
+fn check_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("must not be empty".into());
+    }
+    if name.chars().count() > MAX_NAME_LEN {
+        return Err(format!(
+            "must be at most {MAX_NAME_LEN} characters, got {}",
+            name.chars().count()
+        ));
+    }
+    if let Some(bad) = name
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')))
+    {
+        return Err(format!(
+            "`{}` holds {bad:?}; a name may use ASCII letters, digits, `_`, `-` and `.` \
+             (it names the output directory)",
+            name.escape_default()
+        ));
+    }
+    if name.starts_with('.') {
+        return Err(format!("`{name}` must not start with `.`"));
+    }
+    Ok(())
+}
+
+/// The object must be in the camera's view and large enough there to be an object, not a
+/// speck, when the trial needs the camera.
+fn check_in_view(
+    path: &Path,
+    object: &ObjectModel,
+    camera: &crate::camera::CameraModel,
+    vision: &crate::vision::VisionParams,
+) -> Result<(), ModelError> {
+    let poly = object.polygon_in_world();
+    let (mut lo, mut hi) = (
+        Point2::new(f64::INFINITY, f64::INFINITY),
+        Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    for &v in poly.vertices() {
+        let q = camera.world_to_px(v);
+        lo = Point2::new(lo.x.min(q.x), lo.y.min(q.y));
+        hi = Point2::new(hi.x.max(q.x), hi.y.max(q.y));
+    }
+    let (w, h) = (f64::from(camera.width_px), f64::from(camera.height_px));
+    if hi.x <= 0.0 || hi.y <= 0.0 || lo.x >= w || lo.y >= h {
+        return Err(ModelError::invalid(
+            path,
+            "object.position_mm",
+            format!(
+                "puts the object outside the camera's {}x{} px view (its outline spans \
+                 pixels ({:.0}, {:.0}) to ({:.0}, {:.0})); the trial plans and corrects from \
+                 that view: move the object or the camera ([camera.pose])",
+                camera.width_px, camera.height_px, lo.x, lo.y, hi.x, hi.y
+            ),
+        ));
+    }
+    let area_px = poly.area_m2() / (camera.pixel_pitch_m() * camera.pixel_pitch_m());
+    if area_px < f64::from(vision.min_blob_area_px) {
+        return Err(ModelError::invalid(
+            path,
+            "camera.pixel_pitch_mm",
+            format!(
+                "makes the object {area_px:.1} px in area, below vision.min_blob_area_px = {}: \
+                 the camera would see a speck",
+                vision.min_blob_area_px
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn validate_grasp(path: &Path, g: &GraspSection, poly: &Polygon) -> Result<GraspSpec, ModelError> {
@@ -564,7 +787,7 @@ fn validate_grasp(path: &Path, g: &GraspSection, poly: &Polygon) -> Result<Grasp
                         format!("the object has edges 0..{}, got {e}", poly.len() - 1),
                     ));
                 }
-                let t = cc.range("at", at.unwrap_or(0.5), 0.0, 1.0)?;
+                let t = cc.range("at", at.unwrap_or(0.5), 0.0, 1.0, "(fraction of the edge)")?;
                 let edge = poly.edge(e);
                 ContactSpec {
                     point: edge.point_at(t),
@@ -572,8 +795,8 @@ fn validate_grasp(path: &Path, g: &GraspSection, poly: &Polygon) -> Result<Grasp
                 }
             }
             (None, None, Some(p), Some(n)) => {
-                let p = cc.finite2("point_mm", p)?;
-                let n = cc.finite2("normal", n)?;
+                let p = cc.pair("point_mm", p, -WORKSPACE_MM, WORKSPACE_MM, "mm")?;
+                let n = cc.pair("normal", n, -1e3, 1e3, "")?;
                 let n = Vector2::new(n[0], n[1]);
                 if n.norm() < 1e-9 {
                     return Err(cc.err("normal", "must be a non-zero vector"));
@@ -589,10 +812,9 @@ fn validate_grasp(path: &Path, g: &GraspSection, poly: &Polygon) -> Result<Grasp
                         ),
                     ));
                 }
-                ContactSpec {
-                    point,
-                    normal: n.normalize(),
-                }
+                let normal = n.normalize();
+                check_inward(&cc, poly, point, normal)?;
+                ContactSpec { point, normal }
             }
             _ => {
                 return Err(cc.err(
@@ -612,11 +834,51 @@ fn validate_grasp(path: &Path, g: &GraspSection, poly: &Polygon) -> Result<Grasp
                 ));
             }
             for (i, &f) in v.iter().enumerate() {
-                c.positive(&format!("forces_n[{i}]"), f)?;
+                c.range(&format!("forces_n[{i}]"), f, 0.0, MAX_FORCE_N, "N")?;
+                if f <= 0.0 {
+                    return Err(c.err(&format!("forces_n[{i}]"), format!("must be > 0 N, got {f}")));
+                }
             }
             Some(v.clone())
         }
         None => None,
     };
     Ok(GraspSpec { contacts, forces_n })
+}
+
+/// A contact's normal must point into the object: along the inward normal of the edge the
+/// point lies on (at a vertex, of either edge meeting there). A normal pointing out would
+/// have the finger approach from inside the object.
+fn check_inward(
+    cc: &Check<'_>,
+    poly: &Polygon,
+    point: Point2<f64>,
+    normal: Vector2<f64>,
+) -> Result<(), ModelError> {
+    let mut best: Option<(f64, usize, f64)> = None;
+    for (i, e) in poly.edges().enumerate() {
+        let d = (e.end - e.start).norm_squared();
+        let t = if d > 0.0 {
+            ((point - e.start).dot(&(e.end - e.start)) / d).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let dist = (point - e.point_at(t)).norm();
+        let dot = normal.dot(&e.inward_normal);
+        // Edges within the on-boundary tolerance (1e-4 m) all count: the best agreement wins.
+        if dist <= 1e-4 && best.is_none_or(|(_, _, b)| dot > b) {
+            best = Some((dist, i, dot));
+        }
+    }
+    match best {
+        Some((_, _, dot)) if dot > 0.0 => Ok(()),
+        Some((_, i, dot)) => Err(cc.err(
+            "normal",
+            format!(
+                "points out of the object (its dot product with the inward normal of edge {i} \
+                 is {dot:.3}); give the inward normal at the contact"
+            ),
+        )),
+        None => Ok(()),
+    }
 }

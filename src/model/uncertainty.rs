@@ -126,14 +126,14 @@ impl Default for ClosedLoopSection {
 pub(super) fn validate_errors(path: &Path, e: &ErrorsSection) -> Result<ErrorModel, ModelError> {
     let c = Check::new(path, "errors");
     Ok(ErrorModel {
-        finger_sigma_m: c.range("finger_sigma_mm", e.finger_sigma_mm, 0.0, 50.0)? * 1e-3,
-        object_sigma_m: c.range("object_sigma_mm", e.object_sigma_mm, 0.0, 50.0)? * 1e-3,
+        finger_sigma_m: c.range("finger_sigma_mm", e.finger_sigma_mm, 0.0, 50.0, "mm")? * 1e-3,
+        object_sigma_m: c.range("object_sigma_mm", e.object_sigma_mm, 0.0, 50.0, "mm")? * 1e-3,
         object_sigma_rad: c
-            .range("object_sigma_deg", e.object_sigma_deg, 0.0, 45.0)?
+            .range("object_sigma_deg", e.object_sigma_deg, 0.0, 45.0, "deg")?
             .to_radians(),
-        camera_sigma_m: c.range("camera_sigma_mm", e.camera_sigma_mm, 0.0, 50.0)? * 1e-3,
+        camera_sigma_m: c.range("camera_sigma_mm", e.camera_sigma_mm, 0.0, 50.0, "mm")? * 1e-3,
         camera_sigma_rad: c
-            .range("camera_sigma_deg", e.camera_sigma_deg, 0.0, 45.0)?
+            .range("camera_sigma_deg", e.camera_sigma_deg, 0.0, 45.0, "deg")?
             .to_radians(),
     })
 }
@@ -192,14 +192,14 @@ pub(super) fn validate_closed_loop(
     }
     Ok(ClosedLoopParams {
         enabled: s.enabled,
-        margin_m: c.non_negative("margin_mm", s.margin_mm)? * 1e-3,
+        margin_m: c.range("margin_mm", s.margin_mm, 0.0, 50.0, "mm")? * 1e-3,
         max_iterations: s.max_iterations,
         search_range_px: s.search_range_px,
         max_remeasures: s.max_remeasures,
-        retract_m: c.range("retract_mm", s.retract_mm, 0.1, 50.0)? * 1e-3,
+        retract_m: c.range("retract_mm", s.retract_mm, 0.1, 50.0, "mm")? * 1e-3,
         probe_attempts: s.probe_attempts,
-        probe_inset_m: c.range("probe_inset_mm", s.probe_inset_mm, -20.0, 50.0)? * 1e-3,
-        probe_step_m: c.non_negative("probe_step_mm", s.probe_step_mm)? * 1e-3,
+        probe_inset_m: c.range("probe_inset_mm", s.probe_inset_mm, -20.0, 50.0, "mm")? * 1e-3,
+        probe_step_m: c.range("probe_step_mm", s.probe_step_mm, 0.0, 50.0, "mm")? * 1e-3,
         coding_quality: s.coding_quality,
     })
 }

@@ -84,6 +84,14 @@ pub enum RecordError {
     /// The trial could not be run.
     #[error(transparent)]
     Trial(#[from] TrialError),
+    /// The finished recording could not be renamed into place.
+    #[error("{path}: {cause}")]
+    Commit {
+        /// The recording's path.
+        path: String,
+        /// The file-system error.
+        cause: std::io::Error,
+    },
     /// `every_k_steps` was zero.
     #[error("record every k-th step needs k >= 1")]
     ZeroStride,
@@ -381,15 +389,23 @@ pub fn run_recorded_trial(
 }
 
 /// Records one trial of `model` into the `.rrd` file at `path`.
+///
+/// The recording goes to a temporary file beside `path`, renamed to `path` once the trial
+/// ran and the stream is flushed: a trial that fails leaves no partial recording.
 pub fn record_trial_to_file(
     model: &Model,
     run: &RunConfig,
     path: &Path,
     options: RecordOptions,
 ) -> Result<(TrialResult, RecordStats), RecordError> {
-    let mut rec = RerunRecorder::to_file(path, model, options)?;
+    let file = crate::fsio::AtomicFile::new(path);
+    let mut rec = RerunRecorder::to_file(file.temp_path(), model, options)?;
     let result = run_recorded_trial(model, run, &mut rec)?;
     let stats = rec.finish()?;
+    file.commit().map_err(|cause| RecordError::Commit {
+        path: path.display().to_string(),
+        cause,
+    })?;
     Ok((result, stats))
 }
 
@@ -403,17 +419,26 @@ pub fn record_jobs(
     parallel: bool,
     on_done: &(dyn Fn() + Sync),
 ) -> Vec<crate::trial::BatchEntry> {
+    crate::trial::map_jobs(jobs, parallel, on_done, |job| record_job(job, dir, options))
+}
+
+/// One job of [`record_jobs`]: the trial recorded into `dir` as
+/// `<scene>_<loop>_<seed>.rrd` (the scene name is a file-name-safe identifier, checked at
+/// load), or the failed entry.
+pub fn record_job(
+    job: &crate::trial::Job,
+    dir: &Path,
+    options: RecordOptions,
+) -> crate::trial::BatchEntry {
     use crate::trial::BatchEntry;
-    crate::trial::map_jobs(jobs, parallel, on_done, |job| {
-        let path = dir.join(format!(
-            "{}_{}_{}.rrd",
-            job.model.name,
-            job.run.loop_mode.as_str(),
-            job.run.seed
-        ));
-        match record_trial_to_file(job.model, &job.run, &path, options) {
-            Ok((r, _)) => BatchEntry::Ran(Box::new(r)),
-            Err(e) => BatchEntry::failed(job, e),
-        }
-    })
+    let path = dir.join(format!(
+        "{}_{}_{}.rrd",
+        job.model.name,
+        job.run.loop_mode.as_str(),
+        job.run.seed
+    ));
+    match record_trial_to_file(job.model, &job.run, &path, options) {
+        Ok((r, _)) => BatchEntry::Ran(Box::new(r)),
+        Err(e) => BatchEntry::failed(job, e),
+    }
 }

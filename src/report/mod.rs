@@ -297,11 +297,30 @@ struct BatchFile<'a> {
     trials: &'a [crate::trial::BatchEntry],
 }
 
+/// Every result file is written to a temporary name and renamed when complete
+/// ([`crate::fsio::AtomicFile`]), so a failed write leaves no partial file.
 fn write_text(path: &Path, text: &str) -> Result<(), ReportError> {
-    std::fs::write(path, text).map_err(|cause| ReportError::Io {
+    crate::fsio::write_atomic(path, text.as_bytes()).map_err(|cause| io_error(path, cause))
+}
+
+fn io_error(path: &Path, cause: std::io::Error) -> ReportError {
+    ReportError::Io {
         path: path.display().to_string(),
         cause,
-    })
+    }
+}
+
+/// Writes pretty JSON of `value` to `path` as it serialises (a batch of many trials never
+/// holds its whole text in memory), through a temporary file.
+fn write_json(path: &Path, value: &impl Serialize) -> Result<(), ReportError> {
+    use std::io::Write as _;
+    let file = crate::fsio::AtomicFile::new(path);
+    let out = std::fs::File::create(file.temp_path()).map_err(|e| io_error(path, e))?;
+    let mut out = std::io::BufWriter::new(out);
+    serde_json::to_writer_pretty(&mut out, value)?;
+    out.flush().map_err(|e| io_error(path, e))?;
+    drop(out);
+    file.commit().map_err(|e| io_error(path, e))
 }
 
 fn create_dir(dir: &Path) -> Result<(), ReportError> {
@@ -332,7 +351,7 @@ pub fn write_batch_results(
     };
     let json = dir.join("results.json");
     let csv = dir.join("trials.csv");
-    write_text(&json, &serde_json::to_string_pretty(&file)?)?;
+    write_json(&json, &file)?;
     write_text(&csv, &trials_csv(entries))?;
     Ok((json, csv))
 }
@@ -427,10 +446,12 @@ pub fn write_sweep(
     let csv_path = dir.join("sweep.csv");
     write_text(&csv_path, &csv)?;
     let png_path = dir.join("sweep.png");
-    plot::sweep_png(&png_path, title, points).map_err(|e| ReportError::Plot {
+    let png = crate::fsio::AtomicFile::new(&png_path);
+    plot::sweep_png(png.temp_path(), title, points).map_err(|e| ReportError::Plot {
         path: png_path.display().to_string(),
         reason: e,
     })?;
+    png.commit().map_err(|e| io_error(&png_path, e))?;
     Ok((csv_path, png_path))
 }
 
@@ -482,13 +503,19 @@ pub fn write_frame_images(
         path: p.display().to_string(),
         reason: e.to_string(),
     };
-    cam.frame.save(path).map_err(|e| image_error(path, e))?;
+    let frame = crate::fsio::AtomicFile::new(path);
+    cam.frame
+        .save(frame.temp_path())
+        .map_err(|e| image_error(path, e))?;
     let stem = path
         .file_stem()
         .map_or("frame".into(), |s| s.to_string_lossy().into_owned());
     let overlay = path.with_file_name(format!("{stem}_features.png"));
+    let overlay_file = crate::fsio::AtomicFile::new(&overlay);
     crate::vision::draw_features(&cam.frame, &cam.features)
-        .save(&overlay)
+        .save(overlay_file.temp_path())
         .map_err(|e| image_error(&overlay, e))?;
+    frame.commit().map_err(|e| io_error(path, e))?;
+    overlay_file.commit().map_err(|e| io_error(&overlay, e))?;
     Ok(overlay)
 }

@@ -134,14 +134,26 @@ pub fn map_jobs(
     on_done: &(dyn Fn() + Sync),
     run: impl Fn(&Job) -> BatchEntry + Sync,
 ) -> Vec<BatchEntry> {
-    let one = |job: &Job| {
-        let entry = run(job);
+    map_job_indices(jobs.len(), &|i| jobs[i], parallel, on_done, run)
+}
+
+/// [`map_jobs`] over `count` jobs made on demand by `job_at(i)`, i in 0..count, in that
+/// order: a batch of many trials never holds its list of jobs, only their entries.
+pub fn map_job_indices<'m>(
+    count: usize,
+    job_at: &(dyn Fn(usize) -> Job<'m> + Sync),
+    parallel: bool,
+    on_done: &(dyn Fn() + Sync),
+    run: impl Fn(&Job) -> BatchEntry + Sync,
+) -> Vec<BatchEntry> {
+    let one = |i: usize| {
+        let entry = run(&job_at(i));
         on_done();
         entry
     };
     if parallel {
-        jobs.par_iter().map(one).collect()
+        (0..count).into_par_iter().map(one).collect()
     } else {
-        jobs.iter().map(one).collect()
+        (0..count).map(one).collect()
     }
 }

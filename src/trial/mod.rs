@@ -20,7 +20,7 @@ mod statics;
 mod sweep;
 mod tactile_observer;
 
-pub use batch::{BatchEntry, Job, map_jobs, run_batch, run_jobs};
+pub use batch::{BatchEntry, Job, map_job_indices, map_jobs, run_batch, run_jobs};
 pub use closed_loop::{
     ClosedLoopError, CodingFigures, CorrectionStep, CorrectionStop, FingerPositioning, Next,
     Offsets, ProbeSite, TouchMatch, TouchMatcher, TouchSite, VisualReference, after_miss,

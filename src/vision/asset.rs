@@ -31,9 +31,42 @@ use super::threshold::{histogram, otsu};
 use crate::camera::PixelMapping;
 use crate::geometry::{Polygon, PolygonError};
 
+/// The widest or tallest silhouette image accepted, pixels.
+pub const MAX_IMAGE_SIDE_PX: u32 = 4096;
+
+/// The most pixels a silhouette image may have (2048 x 2048): vision holds several planes
+/// of the image, and a 4000 x 4000 one took 14 s and 870 MB; the corpus's silhouettes
+/// are a few hundred pixels across.
+pub const MAX_IMAGE_PIXELS: u64 = 1 << 22;
+
+/// The most bytes the decoder may allocate for one silhouette image.
+const MAX_DECODE_ALLOC_BYTES: u64 = 256 * 1024 * 1024;
+
 /// Why a silhouette image did not give a polygon.
 #[derive(Debug, Error)]
 pub enum AssetError {
+    /// The file could not be read: missing, not a regular file, or larger than
+    /// [`crate::fsio::MAX_IMAGE_FILE_BYTES`].
+    #[error("cannot read image {path}: {cause}")]
+    Read {
+        /// The file.
+        path: String,
+        /// Why.
+        cause: crate::fsio::ReadError,
+    },
+    /// The image's header gives dimensions beyond the caps (checked before decoding).
+    #[error(
+        "image {path} is {width}x{height} px; at most {MAX_IMAGE_SIDE_PX} px a side and \
+         {MAX_IMAGE_PIXELS} px in all are accepted"
+    )]
+    TooLarge {
+        /// The file.
+        path: String,
+        /// Width from the header.
+        width: u32,
+        /// Height from the header.
+        height: u32,
+    },
     /// The file could not be read or decoded.
     #[error("cannot read image {path}: {source}")]
     Image {
@@ -100,11 +133,58 @@ pub fn silhouette_from_png(
     silhouette_from_grey(&read_grey(path.as_ref())?, mm_per_px)
 }
 
+/// The same as [`silhouette_from_png`] from the file's bytes; `name` stands for the file
+/// in errors. The dimensions are checked from the header before anything is decoded.
+pub fn silhouette_from_png_bytes(
+    bytes: &[u8],
+    name: &str,
+    mm_per_px: f64,
+) -> Result<Silhouette, AssetError> {
+    silhouette_from_grey(&decode_grey(bytes, name)?, mm_per_px)
+}
+
 fn read_grey(path: &Path) -> Result<GrayImage, AssetError> {
-    let img = image::open(path).map_err(|source| AssetError::Image {
-        path: path.display().to_string(),
+    let name = path.display().to_string();
+    let bytes =
+        crate::fsio::read_capped(path, crate::fsio::MAX_IMAGE_FILE_BYTES).map_err(|cause| {
+            AssetError::Read {
+                path: name.clone(),
+                cause,
+            }
+        })?;
+    decode_grey(&bytes, &name)
+}
+
+/// Decodes an image held in memory, refusing oversized ones from their header.
+fn decode_grey(bytes: &[u8], name: &str) -> Result<GrayImage, AssetError> {
+    let image_err = |source: image::ImageError| AssetError::Image {
+        path: name.to_string(),
         source,
-    })?;
+    };
+    let reader = || {
+        image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| image_err(image::ImageError::IoError(e)))
+    };
+    // The header alone: a 96 kB PNG can claim 20000 x 20000 pixels.
+    let (width, height) = reader()?.into_dimensions().map_err(image_err)?;
+    if width > MAX_IMAGE_SIDE_PX
+        || height > MAX_IMAGE_SIDE_PX
+        || u64::from(width) * u64::from(height) > MAX_IMAGE_PIXELS
+    {
+        return Err(AssetError::TooLarge {
+            path: name.to_string(),
+            width,
+            height,
+        });
+    }
+    let mut r = reader()?;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_SIDE_PX);
+    limits.max_image_height = Some(MAX_IMAGE_SIDE_PX);
+    limits.max_alloc = Some(MAX_DECODE_ALLOC_BYTES);
+    r.limits(limits);
+    let img = r.decode().map_err(image_err)?;
     Ok(silhouette_grey(&img))
 }
 

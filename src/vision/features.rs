@@ -147,6 +147,19 @@ impl VisionParams {
                 format!("must be at least 3, got {}", self.min_blob_area_px),
             ));
         }
+        // No frame (at most 2^22 px) holds a larger blob or hole.
+        const MAX_AREA_PX: u32 = 1 << 22;
+        for (field, v) in [
+            ("min_blob_area_px", self.min_blob_area_px),
+            ("min_hole_area_px", self.min_hole_area_px),
+        ] {
+            if v > MAX_AREA_PX {
+                return Err(bad(
+                    field,
+                    format!("must be at most {MAX_AREA_PX} px, got {v}"),
+                ));
+            }
+        }
         Ok(())
     }
 }

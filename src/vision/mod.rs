@@ -19,7 +19,7 @@ pub mod threshold;
 pub use approx::ApproxMode;
 pub use asset::{
     AssetError, Silhouette, polygon_from_png, polygon_from_silhouette, silhouette_from_grey,
-    silhouette_from_png,
+    silhouette_from_png, silhouette_from_png_bytes,
 };
 pub use components::BoundingBox;
 pub use contour::ContourPoint;

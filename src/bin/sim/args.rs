@@ -7,10 +7,23 @@ use grasplab::model::Model;
 use grasplab::record::RecordOptions;
 use grasplab::trial::LoopMode;
 
+/// The most trials per scene and loop mode (`--trials`).
+pub const MAX_TRIALS: u64 = 10_000;
+
+/// The most trials one run may ask for (scenes × loop modes × σ values × `--trials`):
+/// every trial's result is kept for the summary and written to `results.json`.
+pub const MAX_RUN_TRIALS: u64 = 100_000;
+
+/// The most σ values of a sweep.
+pub const MAX_SWEEP_POINTS: usize = 64;
+
 #[derive(Parser, Debug)]
 #[command(
     version,
-    about = "Run grasplab scenes: grasp, squeeze, lift and disturb an object in a rapier2d world"
+    about = "Run grasplab scenes: grasp, squeeze, lift and disturb an object in a rapier2d world",
+    after_help = "Exit status: 0 when every run completed (whatever the grasp outcome); \
+                  1 on bad input (one line naming the file and key) or a failed run; \
+                  2 on a command-line usage error (one line naming the flag)."
 )]
 pub struct Args {
     /// Scene files (TOML).
@@ -19,14 +32,15 @@ pub struct Args {
     /// Directory for result files (default: out/<scene name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Override the scene's seed.
-    #[arg(long)]
+    /// Override the scene's seed (a non-negative integer).
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = parse_seed)]
     pub seed: Option<u64>,
-    /// Run a batch of N trials (seeds seed, seed+1, ...) in parallel over the cores;
-    /// writes results.json and trials.csv and prints the success rate with its 95 %
-    /// interval. Batches write no recording.
-    #[arg(long, value_name = "N", default_value_t = 1,
-          value_parser = clap::value_parser!(u64).range(1..))]
+    /// Run a batch of N trials (seeds seed, seed+1, ...; N at most 10000, and at most
+    /// 100000 trials in all per run) in parallel over the cores; writes results.json and
+    /// trials.csv and prints the success rate with its 95 % interval. Batches write no
+    /// recording.
+    #[arg(long, value_name = "N", default_value_t = 1, allow_hyphen_values = true,
+          value_parser = parse_trials)]
     pub trials: u64,
     /// With --trials: run the batch on one thread (the results are identical).
     #[arg(long)]
@@ -36,11 +50,12 @@ pub struct Args {
     /// compares the loops (two-proportion z-test and the paired McNemar test).
     #[arg(long = "loop", value_enum, value_name = "MODE")]
     pub loop_mode: Option<LoopArg>,
-    /// Sweep the per-finger positioning σ (mm, comma-separated, e.g. 0,1,2,3,4,6): for each
-    /// value and scene, --trials trials open and closed loop; writes sweep.csv and
-    /// sweep.png to the output directory.
-    #[arg(long, value_name = "MM,MM,...", value_delimiter = ',', num_args = 1..)]
-    pub sweep: Option<Vec<f64>>,
+    /// Sweep the per-finger positioning σ (one argument, mm, comma-separated, distinct, in
+    /// [0, 50], at most 64 values, e.g. --sweep 0,1,2,3,4,6): for each value and scene,
+    /// --trials trials open and closed loop; writes sweep.csv and sweep.png to the output
+    /// directory.
+    #[arg(long, value_name = "MM,MM,...", allow_hyphen_values = true, value_parser = parse_sweep)]
+    pub sweep: Option<Sigmas>,
     /// Plan only: print the grasp map (seed Table 1 layout) and write grasp_map.json;
     /// when the scene gives a grasp, also report that grasp's force closure and quality.
     #[arg(long)]
@@ -87,5 +102,91 @@ impl Args {
             Some(LoopArg::Both) => vec![LoopMode::Open, LoopMode::Closed],
             None => vec![LoopMode::of(model)],
         }
+    }
+}
+
+/// The σ values of `--sweep`, mm, in the order given.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sigmas(pub Vec<f64>);
+
+/// `--seed`: clap would read `-1` as a flag and say "unexpected argument".
+fn parse_seed(s: &str) -> Result<u64, String> {
+    s.trim().parse::<u64>().map_err(|_| {
+        format!(
+            "--seed expects a non-negative integer (0 to {}), got `{s}`",
+            u64::MAX
+        )
+    })
+}
+
+fn parse_trials(s: &str) -> Result<u64, String> {
+    match s.trim().parse::<u64>() {
+        Ok(n) if (1..=MAX_TRIALS).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "--trials expects an integer from 1 to {MAX_TRIALS}, got `{s}`"
+        )),
+    }
+}
+
+/// `--sweep` takes one comma-separated argument, so `--sweep 0 scene.toml` reads the
+/// scene as a scene, not as a σ.
+fn parse_sweep(s: &str) -> Result<Sigmas, String> {
+    let mut out: Vec<f64> = Vec::new();
+    for part in s.split(',') {
+        let part = part.trim();
+        let v: f64 = part.parse().map_err(|_| {
+            format!(
+                "--sweep expects comma-separated σ values in mm (e.g. 0,1,3), got `{part}` in `{s}`"
+            )
+        })?;
+        if !(v.is_finite() && (0.0..=50.0).contains(&v)) {
+            return Err(format!(
+                "--sweep: positioning σ must lie in [0, 50] mm, got {part}"
+            ));
+        }
+        if out.contains(&v) {
+            return Err(format!("--sweep: σ = {part} mm is given twice"));
+        }
+        if out.len() == MAX_SWEEP_POINTS {
+            return Err(format!("--sweep: at most {MAX_SWEEP_POINTS} σ values"));
+        }
+        out.push(v);
+    }
+    Ok(Sigmas(out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flag_values_are_checked_with_a_message() {
+        assert_eq!(parse_seed("7"), Ok(7));
+        assert!(
+            parse_seed("-1")
+                .unwrap_err()
+                .contains("non-negative integer")
+        );
+        assert!(parse_trials("0").is_err());
+        assert!(
+            parse_trials("18446744073709551615")
+                .unwrap_err()
+                .contains("1 to 10000")
+        );
+        assert_eq!(parse_sweep("0, 1,3"), Ok(Sigmas(vec![0.0, 1.0, 3.0])));
+        assert!(parse_sweep("0,0").unwrap_err().contains("twice"));
+        assert!(parse_sweep("0,-0").unwrap_err().contains("twice"));
+        assert!(
+            parse_sweep("scene.toml")
+                .unwrap_err()
+                .contains("comma-separated")
+        );
+        assert!(parse_sweep("nan").is_err());
+        let many: Vec<String> = (0..65).map(|i| format!("{}", f64::from(i) * 0.5)).collect();
+        assert!(
+            parse_sweep(&many.join(","))
+                .unwrap_err()
+                .contains("at most 64")
+        );
     }
 }

@@ -47,37 +47,50 @@ impl Progress {
     }
 }
 
-/// Runs the jobs, each recorded into `--rrd-all DIR` when asked.
-fn run_jobs_cli(args: &Args, jobs: &[Job], progress: &Progress) -> anyhow::Result<Vec<BatchEntry>> {
+/// Runs `count` jobs made on demand by `job_at`, each recorded into `--rrd-all DIR` when
+/// asked (the directory was checked writable before any trial).
+fn run_jobs_cli<'m>(
+    args: &Args,
+    count: usize,
+    job_at: &(dyn Fn(usize) -> Job<'m> + Sync),
+    progress: &Progress,
+) -> Vec<BatchEntry> {
     let tick = || progress.tick();
-    Ok(match &args.rrd_all {
-        None => grasplab::trial::run_jobs(jobs, !args.sequential, &tick),
+    let parallel = !args.sequential;
+    match &args.rrd_all {
+        None => grasplab::trial::map_job_indices(count, job_at, parallel, &tick, BatchEntry::run),
         Some(dir) => {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
             let options = RecordOptions {
                 every_k_steps: args.rrd_every,
             };
-            grasplab::record::record_jobs(jobs, dir, options, !args.sequential, &tick)
-        }
-    })
-}
-
-/// The jobs of `models`, each in its loop modes, --trials seeds each.
-fn jobs<'m>(args: &Args, models: &'m [Model]) -> Vec<Job<'m>> {
-    let mut jobs = Vec::new();
-    for model in models {
-        let seed = args.seed.unwrap_or(model.seed);
-        for mode in args.modes(model) {
-            let run = RunConfig::of(model).with_loop(mode);
-            for i in 0..args.trials {
-                jobs.push(Job {
-                    model,
-                    run: run.with_seed(seed.wrapping_add(i)),
-                });
-            }
+            grasplab::trial::map_job_indices(count, job_at, parallel, &tick, |job| {
+                grasplab::record::record_job(job, dir, options)
+            })
         }
     }
-    jobs
+}
+
+/// The jobs of `models`, each in its loop modes, --trials seeds each, made on demand: their
+/// count and job `i` (a few bytes each, but never listed, whatever --trials is).
+fn jobs<'m>(args: &Args, models: &'m [Model]) -> (usize, impl Fn(usize) -> Job<'m> + Sync) {
+    let runs: Vec<(&Model, RunConfig, u64)> = models
+        .iter()
+        .flat_map(|model| {
+            let seed = args.seed.unwrap_or(model.seed);
+            args.modes(model)
+                .into_iter()
+                .map(move |mode| (model, RunConfig::of(model).with_loop(mode), seed))
+        })
+        .collect();
+    let trials = args.trials as usize;
+    let count = runs.len() * trials;
+    (count, move |i: usize| {
+        let (model, run, seed) = runs[i / trials];
+        Job {
+            model,
+            run: run.with_seed(seed.wrapping_add((i % trials) as u64)),
+        }
+    })
 }
 
 pub fn run_batch_cli(
@@ -85,15 +98,15 @@ pub fn run_batch_cli(
     models: &[Model],
     out: &mut impl std::io::Write,
 ) -> anyhow::Result<()> {
-    let jobs = jobs(args, models);
+    let (count, job_at) = jobs(args, models);
     let label = if models.len() == 1 {
         models[0].name.clone()
     } else {
         format!("{} scenes", models.len())
     };
-    let progress = Progress::new(jobs.len() as u64, label.clone());
+    let progress = Progress::new(count as u64, label.clone());
     let start = std::time::Instant::now();
-    let entries = run_jobs_cli(args, &jobs, &progress)?;
+    let entries = run_jobs_cli(args, count, &job_at, &progress);
     progress.bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     // Per scene, then (with several scenes) the suite.
@@ -134,7 +147,7 @@ pub fn run_batch_cli(
         report(out_dir(args, m), &[m], &m.name, &of)?;
     }
     if models.len() > 1 {
-        let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("out"));
+        let dir = suite_dir(args);
         let refs: Vec<&Model> = models.iter().collect();
         report(dir, &refs, "suite", &entries)?;
     }
@@ -154,22 +167,12 @@ pub fn run_sweep(
     sigmas: &[f64],
     out: &mut impl std::io::Write,
 ) -> anyhow::Result<()> {
-    if let Some(bad) = sigmas
-        .iter()
-        .find(|s| !(s.is_finite() && (0.0..=50.0).contains(*s)))
-    {
-        anyhow::bail!("--sweep: positioning σ must lie in [0, 50] mm, got {bad}");
-    }
-    let modes = match args.loop_mode {
-        Some(LoopArg::Open) => vec![LoopMode::Open],
-        Some(LoopArg::Closed) => vec![LoopMode::Closed],
-        _ => vec![LoopMode::Open, LoopMode::Closed],
-    };
+    let modes = sweep_modes(args);
     let sweep = grasplab::trial::sweep_jobs(models, sigmas, &modes, args.seed, args.trials);
-    let jobs: Vec<Job> = sweep.iter().map(|s| s.job).collect();
-    let progress = Progress::new(jobs.len() as u64, "sweep".into());
+    let job_at = |i: usize| sweep[i].job;
+    let progress = Progress::new(sweep.len() as u64, "sweep".into());
     let start = std::time::Instant::now();
-    let entries = run_jobs_cli(args, &jobs, &progress)?;
+    let entries = run_jobs_cli(args, sweep.len(), &job_at, &progress);
     progress.bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     let points = grasplab::stats::sweep_points(&sweep, &entries, sigmas, &modes);
@@ -188,11 +191,7 @@ pub fn run_sweep(
             p.mean_tangential_error_mm.1
         )?;
     }
-    let dir = match (&args.out, models) {
-        (Some(d), _) => d.clone(),
-        (None, [m]) => PathBuf::from("out").join(&m.name),
-        (None, _) => PathBuf::from("out"),
-    };
+    let dir = sweep_dir(args, models);
     let names: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
     let what = if names.len() <= 2 {
         names.join(", ")
@@ -214,4 +213,27 @@ pub fn run_sweep(
         wall
     )?;
     Ok(())
+}
+
+/// Where a run of several scenes writes the suite's files.
+pub fn suite_dir(args: &Args) -> PathBuf {
+    args.out.clone().unwrap_or_else(|| PathBuf::from("out"))
+}
+
+/// Where a sweep writes `sweep.csv` and `sweep.png`.
+pub fn sweep_dir(args: &Args, models: &[Model]) -> PathBuf {
+    match (&args.out, models) {
+        (Some(d), _) => d.clone(),
+        (None, [m]) => PathBuf::from("out").join(&m.name),
+        (None, _) => PathBuf::from("out"),
+    }
+}
+
+/// The modes a sweep runs.
+pub fn sweep_modes(args: &Args) -> Vec<LoopMode> {
+    match args.loop_mode {
+        Some(LoopArg::Open) => vec![LoopMode::Open],
+        Some(LoopArg::Closed) => vec![LoopMode::Closed],
+        _ => vec![LoopMode::Open, LoopMode::Closed],
+    }
 }

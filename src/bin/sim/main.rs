@@ -6,7 +6,9 @@
 //! A trial writes a rerun recording `<out>/recording.rrd` next to `results.json` unless
 //! `--no-rrd`; `--spawn` opens it in the `rerun` viewer when one is on PATH.
 //! Exit status 0 when every run completed, whatever the grasp outcome; 1 with a one-line
-//! reason on bad input.
+//! reason on bad input or a failed run; 2 with a one-line reason on a usage error.
+//! Everything that can be refused (scenes, names, the run's size, the output
+//! directories) is refused before the first trial runs.
 
 mod args;
 mod batch;
@@ -17,7 +19,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context as _;
-use clap::Parser;
+use clap::Parser as _;
 use grasplab::model::Model;
 use grasplab::record::{RecordError, RecordOptions, record_trial_to_file};
 use grasplab::trial::{NoObserver, RunConfig, run_trial};
@@ -64,8 +66,9 @@ fn run(args: &Args) -> anyhow::Result<()> {
         .iter()
         .map(|p| Model::load(p))
         .collect::<Result<Vec<_>, _>>()?;
+    preflight(args, &models)?;
     if let Some(sigmas) = &args.sweep {
-        return batch::run_sweep(args, &models, sigmas, &mut out);
+        return batch::run_sweep(args, &models, &sigmas.0, &mut out);
     }
     let batch = args.trials > 1 || args.loop_mode == Some(LoopArg::Both);
     if batch && !args.plan_only {
@@ -140,6 +143,122 @@ fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Files a run of several scenes writes into `--out` itself: a scene of that name would
+/// have its directory collide with them.
+const SUITE_FILES: [&str; 4] = ["results.json", "trials.csv", "sweep.csv", "sweep.png"];
+
+/// Refuses, before any trial, a run that could not finish or would overwrite its own
+/// results: two scenes of one name (they would share an output directory), a run larger
+/// than the caps, an output directory that is not a writable directory.
+fn preflight(args: &Args, models: &[Model]) -> anyhow::Result<()> {
+    for (i, m) in models.iter().enumerate() {
+        if let Some(other) = models[..i].iter().find(|o| o.name == m.name) {
+            anyhow::bail!(
+                "{} and {} are both named `{}`: their results would share {}; give one of \
+                 them another `name`",
+                other.scene_path.display(),
+                m.scene_path.display(),
+                m.name,
+                out_dir(args, m).display()
+            );
+        }
+        if models.len() > 1 && SUITE_FILES.contains(&m.name.as_str()) {
+            anyhow::bail!(
+                "{}: `name`: `{}` is the name of a file the run writes into {}; rename the scene",
+                m.scene_path.display(),
+                m.name,
+                batch::suite_dir(args).display()
+            );
+        }
+    }
+    let batch = args.trials > 1 || args.loop_mode == Some(LoopArg::Both);
+    let trials: u64 = if let Some(sigmas) = &args.sweep {
+        let per_point = models.len() as u64 * batch::sweep_modes(args).len() as u64;
+        sigmas.0.len() as u64 * per_point * args.trials
+    } else if batch && !args.plan_only {
+        models
+            .iter()
+            .map(|m| args.modes(m).len() as u64 * args.trials)
+            .sum()
+    } else {
+        models.len() as u64
+    };
+    if trials > args::MAX_RUN_TRIALS {
+        anyhow::bail!(
+            "this run asks for {trials} trials ({} scene(s) x loop modes{} x --trials {}); at \
+             most {} per run",
+            models.len(),
+            if args.sweep.is_some() {
+                " x σ values"
+            } else {
+                ""
+            },
+            args.trials,
+            args::MAX_RUN_TRIALS
+        );
+    }
+    // Every directory the run writes into, checked (and created) now.
+    let mut dirs: Vec<PathBuf> = Vec::new();
+    if args.sweep.is_some() {
+        dirs.push(batch::sweep_dir(args, models));
+    } else {
+        dirs.extend(models.iter().map(|m| out_dir(args, m)));
+        if batch && !args.plan_only && models.len() > 1 {
+            dirs.push(batch::suite_dir(args));
+        }
+        if !batch && !args.plan_only {
+            dirs.extend(models.iter().filter_map(|m| {
+                rrd_path(args, m).and_then(|p| p.parent().map(std::path::Path::to_path_buf))
+            }));
+        }
+    }
+    if let Some(d) = &args.rrd_all {
+        dirs.push(d.clone());
+    }
+    if let Some(parent) = args.frame.as_ref().and_then(|p| p.parent()) {
+        dirs.push(parent.to_path_buf());
+    }
+    for dir in dirs {
+        if dir.as_os_str().is_empty() {
+            continue;
+        }
+        grasplab::fsio::ensure_writable_dir(&dir)
+            .with_context(|| format!("output directory {}", dir.display()))?;
+    }
+    Ok(())
+}
+
+/// The error on one line, each cause once: library errors print their cause in their own
+/// message *and* return it as their source (thiserror's `{0}` with `#[from]`), so anyhow's
+/// `{:#}` chain repeated it ("vision: no object ...: vision: no object ...: no object ...").
+fn one_line(e: &anyhow::Error) -> String {
+    let mut msg = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if msg.contains(&text) {
+            continue;
+        }
+        if !msg.is_empty() {
+            msg.push_str(": ");
+        }
+        msg.push_str(&text);
+    }
+    msg.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// A clap usage error as one line: its message up to the first blank line (the usage
+/// block and tips follow it).
+fn usage_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let head: Vec<&str> = text
+        .lines()
+        .take_while(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    let line = head.join(" ");
+    line.strip_prefix("error: ").unwrap_or(&line).to_string()
+}
+
 fn spawn_viewer(rrd: &std::path::Path, out: &mut impl std::io::Write) -> anyhow::Result<()> {
     match rerun_on_path() {
         Some(bin) => {
@@ -161,7 +280,18 @@ fn spawn_viewer(rrd: &std::path::Path, out: &mut impl std::io::Write) -> anyhow:
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
+    let args = match Args::try_parse() {
+        Ok(a) => a,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                let _ = e.print();
+                return ExitCode::SUCCESS;
+            }
+            eprintln!("error: {} (see `sim --help`)", usage_line(&e));
+            return ExitCode::from(2);
+        }
+    };
     match run(&args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -171,7 +301,7 @@ fn main() -> ExitCode {
             {
                 return ExitCode::SUCCESS;
             }
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", one_line(&e));
             ExitCode::FAILURE
         }
     }
