@@ -20,9 +20,10 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// The largest scene, hand or object asset file read (bytes). The largest shipped asset
-/// is a few kB and a corpus outline of 20 000 vertices about 600 kB; a cap keeps a huge
-/// TOML array from costing gigabytes while the parser builds it.
-pub const MAX_TOML_BYTES: u64 = 2 * 1024 * 1024;
+/// is a few kB and an outline of the most vertices accepted (20 000) about 450 kB; a cap
+/// keeps a huge TOML array from costing gigabytes while the parser builds it (a 1 MiB
+/// file of one array costs about 80 MB to parse).
+pub const MAX_TOML_BYTES: u64 = 1024 * 1024;
 
 /// The largest image file read (bytes); decoded size is capped separately, from the header.
 pub const MAX_IMAGE_FILE_BYTES: u64 = 16 * 1024 * 1024;

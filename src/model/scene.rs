@@ -750,6 +750,24 @@ fn check_in_view(
             ),
         ));
     }
+    let corners = [(0.0, 0.0), (w, 0.0), (0.0, h), (w, h)];
+    if corners
+        .iter()
+        .all(|&(u, v)| poly.contains(camera.px_to_world(Point2::new(u, v))))
+    {
+        return Err(ModelError::invalid(
+            path,
+            "camera.width_px",
+            format!(
+                "the camera's {}x{} px view ({:.1} x {:.1} mm) lies inside the object: vision \
+                 needs the object's outline against the table; widen the view",
+                camera.width_px,
+                camera.height_px,
+                w * camera.pixel_pitch_mm,
+                h * camera.pixel_pitch_mm
+            ),
+        ));
+    }
     let area_px = poly.area_m2() / (camera.pixel_pitch_m() * camera.pixel_pitch_m());
     if area_px < f64::from(vision.min_blob_area_px) {
         return Err(ModelError::invalid(

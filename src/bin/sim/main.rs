@@ -54,7 +54,7 @@ pub(crate) fn out_dir(args: &Args, model: &Model) -> PathBuf {
     }
 }
 
-fn run(args: &Args) -> anyhow::Result<()> {
+fn run(args: &Args, created: &mut Vec<PathBuf>) -> anyhow::Result<()> {
     if args.rrd.is_some() && args.scenes.len() > 1 {
         anyhow::bail!(
             "--rrd names one file: give one scene (or use the default <out>/recording.rrd)"
@@ -66,7 +66,7 @@ fn run(args: &Args) -> anyhow::Result<()> {
         .iter()
         .map(|p| Model::load(p))
         .collect::<Result<Vec<_>, _>>()?;
-    preflight(args, &models)?;
+    preflight(args, &models, created)?;
     if let Some(sigmas) = &args.sweep {
         return batch::run_sweep(args, &models, &sigmas.0, &mut out);
     }
@@ -150,7 +150,7 @@ const SUITE_FILES: [&str; 4] = ["results.json", "trials.csv", "sweep.csv", "swee
 /// Refuses, before any trial, a run that could not finish or would overwrite its own
 /// results: two scenes of one name (they would share an output directory), a run larger
 /// than the caps, an output directory that is not a writable directory.
-fn preflight(args: &Args, models: &[Model]) -> anyhow::Result<()> {
+fn preflight(args: &Args, models: &[Model], created: &mut Vec<PathBuf>) -> anyhow::Result<()> {
     for (i, m) in models.iter().enumerate() {
         if let Some(other) = models[..i].iter().find(|o| o.name == m.name) {
             anyhow::bail!(
@@ -222,10 +222,30 @@ fn preflight(args: &Args, models: &[Model]) -> anyhow::Result<()> {
         if dir.as_os_str().is_empty() {
             continue;
         }
+        let mut missing = Vec::new();
+        let mut d = dir.as_path();
+        while !d.exists() {
+            missing.push(d.to_path_buf());
+            match d.parent() {
+                Some(p) if !p.as_os_str().is_empty() => d = p,
+                _ => break,
+            }
+        }
         grasplab::fsio::ensure_writable_dir(&dir)
             .with_context(|| format!("output directory {}", dir.display()))?;
+        created.extend(missing);
     }
     Ok(())
+}
+
+/// Removes the directories the preflight created, deepest first, where they are still
+/// empty: a run that failed leaves nothing behind.
+fn remove_created(created: &mut [PathBuf]) {
+    created.sort_by_key(|d| std::cmp::Reverse(d.components().count()));
+    for d in created.iter() {
+        // Fails, harmlessly, on a directory that holds anything.
+        let _ = std::fs::remove_dir(d);
+    }
 }
 
 /// The error on one line, each cause once: library errors print their cause in their own
@@ -292,7 +312,12 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    match run(&args) {
+    let mut created = Vec::new();
+    let result = run(&args, &mut created);
+    if result.is_err() {
+        remove_created(&mut created);
+    }
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // A closed pipe (`sim ... | head`) is not an error of the run.
