@@ -1,0 +1,7 @@
+//! cargo-fuzz target `png_silhouette`: see `fuzz/harness.rs`.
+#![no_main]
+
+#[path = "../harness.rs"]
+mod harness;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| harness::png_silhouette(data));
