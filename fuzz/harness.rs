@@ -6,8 +6,11 @@
 
 use std::path::Path;
 
+/// A target's entry point: arbitrary bytes in, nothing out (errors are fine, panics not).
+pub type Target = fn(&[u8]);
+
 /// Every target: its name (the corpus directory) and its entry point.
-pub const TARGETS: [(&str, fn(&[u8])); 4] = [
+pub const TARGETS: [(&str, Target); 4] = [
     ("scene_toml", scene_toml),
     ("hand_toml", hand_toml),
     ("object_toml", object_toml),

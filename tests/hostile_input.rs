@@ -621,7 +621,7 @@ const SCENE_KEYS: [(&str, &str, f64, f64); 24] = [
     ("trial.disturbance", "force_n", 0.0, 100.0),
     ("trial.disturbance", "torque_nm", 0.0, 10.0),
     ("trial.disturbance", "relax_s", 0.0, 60.0),
-    ("trial.tolerance", "max_speed_m_s", 0.01, 1000.0),
+    ("trial.tolerance", "max_speed_m_s", 0.0, 1000.0),
     ("errors", "finger_sigma_mm", 0.0, 50.0),
     ("errors", "object_sigma_deg", 0.0, 45.0),
     ("closed_loop", "retract_mm", 0.1, 50.0),

@@ -726,7 +726,7 @@ fn silhouettes_that_are_not_one_simple_outline_are_refused() {
     ));
     assert!(matches!(
         polygon_from_png("/nonexistent/grasplab.png", 0.625),
-        Err(grasplab::vision::AssetError::Image { .. })
+        Err(grasplab::vision::AssetError::Read { .. })
     ));
 }
 

@@ -71,7 +71,7 @@ impl ModelError {
     /// Says that the file was read as the `role` asset that `key` of `scene` names: a
     /// scene given where an object asset belongs otherwise reads as a bare "unknown
     /// field" in the wrong file.
-    pub(crate) fn as_asset(self, role: &str, scene: &std::path::Path, key: &str) -> Self {
+    pub(crate) fn read_as_asset(self, role: &str, scene: &std::path::Path, key: &str) -> Self {
         match self {
             Self::Parse {
                 path,

@@ -393,7 +393,7 @@ impl Model {
             }
         };
         let asset = ObjectAsset::load(&dir.join(&f.object.asset))
-            .map_err(|e| e.as_asset("object", path, "object.asset"))?;
+            .map_err(|e| e.read_as_asset("object", path, "object.asset"))?;
         let oc = Check::new(path, "object");
         let pos = oc.pair(
             "position_mm",
@@ -443,7 +443,7 @@ impl Model {
 
         let hc = Check::new(path, "hand");
         let hand_model = HandModel::load(&dir.join(&f.hand.asset))
-            .map_err(|e| e.as_asset("hand", path, "hand.asset"))?;
+            .map_err(|e| e.read_as_asset("hand", path, "hand.asset"))?;
         let palm = hc.pair(
             "palm_position_mm",
             f.hand.palm_position_mm,
@@ -634,10 +634,11 @@ fn validate_trial(path: &Path, t: &TrialSection) -> Result<TrialParams, ModelErr
             .above("drift_deg", t.tolerance.drift_deg, 0.0, 90.0, "deg")?
             .to_radians(),
         drop_distance_m: tol.above("drop_mm", t.tolerance.drop_mm, 0.0, 1000.0, "mm")? * 1e-3,
-        max_speed_m_s: tol.range(
+        // Any positive threshold: tests set a tiny one to provoke a reported blow-up.
+        max_speed_m_s: tol.above(
             "max_speed_m_s",
             t.tolerance.max_speed_m_s,
-            0.01,
+            0.0,
             1000.0,
             "m/s",
         )?,
