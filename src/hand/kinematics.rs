@@ -245,6 +245,10 @@ impl FingerChain {
     ) -> Result<IkSolution, IkError> {
         let steps = ((end - start).norm() / step_m).ceil().max(1.0) as usize;
         let follow = |first: IkSolution| -> Result<IkSolution, IkError> {
+            // At a fixed distal angle the wrist moves on a line, so its distance from the
+            // base is convex along the path: the far end decides reach, and one solve there
+            // spares the walk for most refused candidates.
+            self.inverse_at_distal_angle(end, first.distal_angle_rad, &first.angles)?;
             let mut q = first.angles;
             for k in 1..=steps {
                 let p = start + (end - start) * (k as f64 / steps as f64);

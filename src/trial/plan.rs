@@ -80,6 +80,21 @@ pub fn predict_hold(epsilon: f64, total_normal_n: f64, model: &Model) -> bool {
     epsilon > 0.0 && epsilon * total_normal_n >= need
 }
 
+/// The ε [`predict_hold`] judges a planned grasp by, for the loop that executes it.
+///
+/// Open loop, the fingers land where the positioning error puts them: the grasp's median
+/// ε over the planner's Monte-Carlo shifts (misses and unreachable shifts count 0), so
+/// the prediction is "holds more likely than not". Closed loop, the correction brings the
+/// fingers back to the plan (to about a third of the error), so the planned ε. Without a
+/// robust evaluation (σ = 0, or robust ranking off) the planned ε in both loops.
+pub fn predicted_epsilon(grasp: &crate::planner::Grasp, loop_mode: super::LoopMode) -> f64 {
+    let planned = grasp.quality.epsilon;
+    match (loop_mode, grasp.robust) {
+        (super::LoopMode::Open, Some(r)) if r.samples > 0 => r.epsilon_p50,
+        _ => planned,
+    }
+}
+
 /// Why the camera pipeline could not produce a grasp map.
 #[derive(Debug, thiserror::Error)]
 pub enum PipelineError {

@@ -1,0 +1,130 @@
+//! Regression tests on grasp success rates over generated objects (issue 12): a fixed
+//! subset of the corpus's *report* half (the first outlines of every family, as vertex
+//! assets), fixed seeds, both loops, decided by physics. Nothing here was tuned on these
+//! outlines: the planner and the closed loop were chosen on the development half, and the
+//! bars below restate what the README reports for the whole report half, with room for
+//! the subset's sampling error (stated at each bar).
+
+mod common;
+
+use std::collections::BTreeMap;
+
+use grasplab::corpus::{self, Family, WriteOptions};
+use grasplab::model::Model;
+use grasplab::stats::{BatchSummary, summarise_by};
+use grasplab::trial::{BatchEntry, Job, LoopMode, RunConfig, run_jobs};
+
+/// Report-half outlines per family in the subset (indices 1, 3, 5, ...).
+const PER_FAMILY: usize = 4;
+
+/// The subset's scenes, written into a fresh directory by the corpus writer (corpus
+/// seed 1, as the README's figures).
+fn subset() -> Vec<Model> {
+    let dir = common::temp_dir("corpus-rates");
+    let outlines: Vec<corpus::Outline> = Family::ALL
+        .iter()
+        .flat_map(|&f| {
+            (0..PER_FAMILY)
+                .map(move |k| corpus::generate_one(1, f, 2 * k + 1).expect("corpus outline"))
+        })
+        .collect();
+    let files = corpus::write(
+        &dir.join("corpus"),
+        &outlines,
+        &WriteOptions::new(common::root().join("assets/hands/three_finger.toml")),
+    )
+    .expect("corpus written");
+    let models = files
+        .outlines
+        .iter()
+        .map(|o| Model::load(&o.scene).unwrap_or_else(|e| panic!("{e}")))
+        .collect();
+    let _ = std::fs::remove_dir_all(&dir);
+    models
+}
+
+fn run(models: &[Model], seeds: std::ops::Range<u64>, finger_sigma_m: f64) -> Vec<BatchEntry> {
+    let jobs: Vec<Job> = models
+        .iter()
+        .flat_map(|model| {
+            let run = RunConfig::of(model).with_finger_sigma_m(finger_sigma_m);
+            [LoopMode::Open, LoopMode::Closed].map(|mode| (model, run.with_loop(mode)))
+        })
+        .flat_map(|(model, run)| {
+            seeds.clone().map(move |s| Job {
+                model,
+                run: run.with_seed(s),
+            })
+        })
+        .collect();
+    run_jobs(&jobs, true, &|| {})
+}
+
+fn by_family(models: &[Model], entries: &[BatchEntry]) -> BatchSummary {
+    let group: BTreeMap<&str, String> = models
+        .iter()
+        .map(|m| (m.name.as_str(), m.group.clone().expect("corpus scenes have a group")))
+        .collect();
+    summarise_by(entries, |scene| group[scene].clone())
+}
+
+fn print(label: &str, s: &BatchSummary) {
+    print!("{}", grasplab::report::batch_summary_text(label, s));
+}
+
+#[test]
+fn on_unseen_objects_the_closed_loop_beats_the_open_loop_and_both_hold_most() {
+    let models = subset();
+    assert_eq!(models.len(), PER_FAMILY * Family::ALL.len());
+    let entries = run(&models, 1..5, 3e-3);
+    let s = by_family(&models, &entries);
+    print("corpus subset, σ = 3 mm", &s);
+    let (open, closed) = (&s.modes[0], &s.modes[1]);
+    let c = s.comparison.expect("both loops ran");
+    // BARS (see the module docs)
+    assert!(
+        closed.success_rate >= CLOSED_FLOOR,
+        "closed loop held {:.1} %",
+        100.0 * closed.success_rate
+    );
+    assert!(
+        open.success_rate >= OPEN_FLOOR,
+        "open loop held {:.1} %",
+        100.0 * open.success_rate
+    );
+    assert!(
+        c.mcnemar_p_one_sided < 0.01,
+        "McNemar p = {:.2e} ({} only closed, {} only open)",
+        c.mcnemar_p_one_sided,
+        c.only_closed_held,
+        c.only_open_held
+    );
+}
+
+#[test]
+fn without_positioning_error_the_closed_loop_changes_almost_nothing() {
+    let models = subset();
+    let entries = run(&models, 1..3, 0.0);
+    let s = by_family(&models, &entries);
+    print("corpus subset, σ = 0", &s);
+    let c = s.comparison.expect("both loops ran");
+    let pairs = entries.len() / 2;
+    let same = pairs - c.only_closed_held - c.only_open_held;
+    let share = same as f64 / pairs as f64;
+    assert!(
+        share >= SAME_OUTCOME_FLOOR,
+        "same outcome on {same}/{pairs} = {:.1} %",
+        100.0 * share
+    );
+    for m in &s.modes {
+        let p = &m.pushed;
+        let share = p.beyond_tolerance as f64 / p.measured.max(1) as f64;
+        assert!(
+            share <= PUSHED_CEILING,
+            "{} loop pushed {} of {} objects beyond tolerance",
+            m.loop_mode.as_str(),
+            p.beyond_tolerance,
+            p.measured
+        );
+    }
+}
