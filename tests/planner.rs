@@ -554,8 +554,14 @@ fn the_even_squeeze_raises_the_weakest_finger_as_far_as_the_friction_allows() {
         let mu = alpha_deg.to_radians().tan();
         let f = even_squeeze(&c, p(0.0, 0.0), alpha_deg.to_radians()).unwrap();
         let expect = (2.0 * mu).min(1.0);
-        assert!((f[2] - expect).abs() < 1e-4, "α {alpha_deg}: {f:?}, f3 {expect}");
-        assert!((f[0] - f[1]).abs() < 1e-4 && f[0].max(f[1]) > 1.0 - 1e-6, "{f:?}");
+        assert!(
+            (f[2] - expect).abs() < 1e-4,
+            "α {alpha_deg}: {f:?}, f3 {expect}"
+        );
+        assert!(
+            (f[0] - f[1]).abs() < 1e-4 && f[0].max(f[1]) > 1.0 - 1e-6,
+            "{f:?}"
+        );
     }
     // Three fingers on one side cannot squeeze anything.
     let c = [

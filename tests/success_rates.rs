@@ -30,7 +30,15 @@ fn object_scenes() -> Vec<Model> {
     paths.sort();
     paths
         .iter()
-        .map(|p| Model::load(p).unwrap_or_else(|e| panic!("{e}")))
+        .map(|p| {
+            let mut m = Model::load(p).unwrap_or_else(|e| panic!("{e}"));
+            // The seed's planner (midpoints, no robust ranking), which these figures were
+            // measured with; `tests/corpus_rates.rs` covers the default planner on
+            // generated objects.
+            m.planner.contact_sampling = grasplab::planner::ContactSampling::Midpoint;
+            m.planner.robust.samples = 0;
+            m
+        })
         .collect()
 }
 

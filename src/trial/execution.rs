@@ -99,7 +99,6 @@ pub fn planned_contacts(model: &Model, grasp: &GraspSpec) -> [PlannedContact; FI
     })
 }
 
-
 /// The hand's kinematic calibration error: per fingertip, where it physically is less
 /// where the hand's kinematic model puts it. The trial draws it; the hand cannot see it:
 /// it commands its joints through the miscalibrated model and reads its joint sensors back

@@ -12,7 +12,8 @@ use super::observer::{StageTimes, TrialObserver};
 use super::outcome::{Cause, HoldReport};
 use super::perturbation::{RunConfig, TrialErrors, TrialSetup};
 use super::plan::{
-    PipelineError, plan_with_camera, plan_with_camera_timed, predict_hold, predicted_epsilon, render_scene,
+    PipelineError, plan_with_camera, plan_with_camera_timed, predict_hold, predicted_epsilon,
+    render_scene,
 };
 use super::protocol::hold_test;
 use super::statics::squeeze_forces_for;
@@ -256,7 +257,11 @@ pub fn run_trial(
             let origin = GraspOrigin::Planner {
                 contacts_mm: contacts.map(|c| [c.point.x * 1e3, c.point.y * 1e3]),
                 quality: TableRow::of(map, best),
-                predicted_hold: predict_hold(predicted_epsilon(best, run.loop_mode), total_n, model),
+                predicted_hold: predict_hold(
+                    predicted_epsilon(best, run.loop_mode),
+                    total_n,
+                    model,
+                ),
             };
             let polygon = cam.features.polygon_world().ok();
             (cam.frame, polygon, planned, forces, origin)
