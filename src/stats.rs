@@ -309,7 +309,7 @@ fn summarise_mode(mode: LoopMode, entries: &[&BatchEntry]) -> ModeSummary {
 /// Summarises a batch: per loop mode, and closed against open on the seeds both ran; the
 /// groups are the scenes themselves.
 pub fn summarise(entries: &[BatchEntry]) -> BatchSummary {
-    summarise_by(entries, |scene| scene.to_string())
+    summarise_by(entries, str::to_string)
 }
 
 /// [`summarise`] with the scenes gathered into groups by `group_of` (scene name → group

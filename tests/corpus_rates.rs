@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use grasplab::corpus::{self, Family, WriteOptions};
 use grasplab::model::Model;
 use grasplab::stats::{BatchSummary, summarise_by};
-use grasplab::trial::{BatchEntry, Job, LoopMode, RunConfig, run_jobs};
+use grasplab::trial::BatchEntry;
 
 /// Report-half outlines per family in the subset (indices 1, 3, 5, ...).
 const PER_FAMILY: usize = 4;
@@ -43,23 +43,6 @@ fn subset(test: &str) -> Vec<Model> {
     models
 }
 
-fn run(models: &[Model], seeds: std::ops::Range<u64>, finger_sigma_m: f64) -> Vec<BatchEntry> {
-    let jobs: Vec<Job> = models
-        .iter()
-        .flat_map(|model| {
-            let run = RunConfig::of(model).with_finger_sigma_m(finger_sigma_m);
-            [LoopMode::Open, LoopMode::Closed].map(|mode| (model, run.with_loop(mode)))
-        })
-        .flat_map(|(model, run)| {
-            seeds.clone().map(move |s| Job {
-                model,
-                run: run.with_seed(s),
-            })
-        })
-        .collect();
-    run_jobs(&jobs, true, &|| {})
-}
-
 fn by_family(models: &[Model], entries: &[BatchEntry]) -> BatchSummary {
     let group: BTreeMap<&str, String> = models
         .iter()
@@ -81,7 +64,7 @@ fn print(label: &str, s: &BatchSummary) {
 fn on_unseen_objects_the_closed_loop_beats_the_open_loop_and_both_hold_most() {
     let models = subset("sigma3");
     assert_eq!(models.len(), PER_FAMILY * Family::ALL.len());
-    let entries = run(&models, 1..5, 3e-3);
+    let entries = common::run_both(&models, 1..5, Some(3e-3));
     let s = by_family(&models, &entries);
     print("corpus subset, σ = 3 mm", &s);
     let (open, closed) = (&s.modes[0], &s.modes[1]);
@@ -112,7 +95,7 @@ fn on_unseen_objects_the_closed_loop_beats_the_open_loop_and_both_hold_most() {
 #[test]
 fn without_positioning_error_the_closed_loop_changes_almost_nothing() {
     let models = subset("sigma0");
-    let entries = run(&models, 1..3, 0.0);
+    let entries = common::run_both(&models, 1..3, Some(0.0));
     let s = by_family(&models, &entries);
     print("corpus subset, σ = 0", &s);
     let c = s.comparison.expect("both loops ran");

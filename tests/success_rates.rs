@@ -11,9 +11,7 @@ mod common;
 
 use grasplab::model::Model;
 use grasplab::stats::summarise;
-use grasplab::trial::{
-    BatchEntry, GraspOrigin, Job, LoopMode, NoObserver, RunConfig, run_jobs, run_trial,
-};
+use grasplab::trial::{GraspOrigin, NoObserver, RunConfig, run_trial};
 
 /// The object scenes of `scenes/`, sorted: every `*.toml` but default.toml (which repeats
 /// box.toml's object), so a new scene joins the suite by the rule below without an edit.
@@ -62,30 +60,6 @@ fn suite() -> Vec<Model> {
         .collect()
 }
 
-/// Runs `seeds` of every model in both loop modes and returns the entries.
-/// `finger_sigma_m` replaces the scenes' per-finger σ when given.
-fn run_both(
-    models: &[Model],
-    seeds: std::ops::Range<u64>,
-    finger_sigma_m: Option<f64>,
-) -> Vec<BatchEntry> {
-    let jobs: Vec<Job> = models
-        .iter()
-        .flat_map(|model| {
-            let run = RunConfig::of(model);
-            let run = finger_sigma_m.map_or(run, |s| run.with_finger_sigma_m(s));
-            [LoopMode::Open, LoopMode::Closed].map(|mode| (model, run.with_loop(mode)))
-        })
-        .flat_map(|(model, run)| {
-            seeds.clone().map(move |s| Job {
-                model,
-                run: run.with_seed(s),
-            })
-        })
-        .collect();
-    run_jobs(&jobs, true, &|| {})
-}
-
 #[test]
 fn the_suite_is_every_object_but_the_l_shapes() {
     let all: Vec<String> = object_scenes().into_iter().map(|m| m.name).collect();
@@ -117,7 +91,7 @@ fn with_ideal_sensing_the_closed_loop_holds_at_least_95_percent() {
     // Ideal sensing (the shipped scenes: noise-free camera and pads) at a finger
     // calibration error of σ = 2 mm per axis.
     let models = suite();
-    let entries = run_both(&models, 1..31, Some(2e-3));
+    let entries = common::run_both(&models, 1..31, Some(2e-3));
     let s = summarise(&entries);
     let (open, closed) = (&s.modes[0], &s.modes[1]);
     println!(
@@ -164,7 +138,7 @@ fn at_the_suites_noise_closed_loop_beats_open_loop() {
             m
         })
         .collect();
-    let entries = run_both(&models, 1..81, None);
+    let entries = common::run_both(&models, 1..81, None);
     let s = summarise(&entries);
     let (open, closed) = (&s.modes[0], &s.modes[1]);
     let c = s.comparison.expect("both loops ran");

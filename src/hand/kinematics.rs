@@ -226,6 +226,21 @@ impl FingerChain {
         }
     }
 
+    /// The distal link's deviations from an approach direction that the IK tries, in
+    /// order: 0, +1°, −1°, +2°, … up to the allowed deviation (1° steps are exact per
+    /// sample and fine enough for contact placement).
+    fn distal_deviations(&self) -> impl Iterator<Item = f64> {
+        let step = 1f64.to_radians();
+        let count = (self.max_deviation_rad / step).floor() as i32;
+        (0..=(2 * count)).map(move |k| {
+            if k % 2 == 1 {
+                (k / 2 + 1) as f64 * step
+            } else {
+                -((k / 2) as f64) * step
+            }
+        })
+    }
+
     /// The preshape of a straight approach from `start` to `end` (fingertip centre) that
     /// the hand can follow with its distal link held at one world angle all the way, as
     /// the approach controller does: checked every `step_m` along the path, each point
@@ -265,15 +280,8 @@ impl FingerChain {
             return follow(self.inverse(start, approach, None)?);
         }
         let psi0 = approach.y.atan2(approach.x);
-        let step = 1f64.to_radians();
-        let count = (self.max_deviation_rad / step).floor() as i32;
         let mut first_err: Option<IkError> = None;
-        for k in 0..=(2 * count) {
-            let dev = if k % 2 == 1 {
-                (k / 2 + 1) as f64
-            } else {
-                -(k / 2) as f64
-            } * step;
+        for dev in self.distal_deviations() {
             let psi = psi0 + dev;
             let sols = match self.solve_fixed_distal(start, psi) {
                 Ok(s) => s,
@@ -368,16 +376,8 @@ impl FingerChain {
                 best_r = (tip - self.base_in_world).norm();
             }
         } else {
-            // Scan the distal angle outwards from the approach direction in 1° steps:
-            // exact per sample, and fine enough for contact placement.
-            let step = 1f64.to_radians();
-            let count = (self.max_deviation_rad / step).floor() as i32;
-            for k in 0..=(2 * count) {
-                let dev = if k % 2 == 1 {
-                    (k / 2 + 1) as f64
-                } else {
-                    -(k / 2) as f64
-                } * step;
+            // Scan the distal angle outwards from the approach direction.
+            for dev in self.distal_deviations() {
                 let psi = psi0 + dev;
                 match self.solve_fixed_distal(tip, psi) {
                     Ok(sols) => {

@@ -119,47 +119,21 @@ pub fn grip_forces(
         }
     }
     let mu = alpha_rad.tan();
-    let r: [Vector2<f64>; 3] = contacts.map(|c| c.point - com);
-    // Torque rows are divided by the lever scale so all rows are O(1).
-    let lever = r
-        .iter()
-        .map(nalgebra::Matrix::norm)
-        .fold(0.0, f64::max)
-        .max(1e-9);
-    let t: [Vector2<f64>; 3] =
-        contacts.map(|c| Vector2::new(-c.inward_normal.y, c.inward_normal.x));
-
-    let (mut ri, mut ci, mut v) = (Vec::new(), Vec::new(), Vec::new());
-    let mut push = |row: usize, col: usize, val: f64| {
-        if val != 0.0 {
-            ri.push(row);
-            ci.push(col);
-            v.push(val);
-        }
-    };
+    let mut rows = Triplets::with_equilibrium(contacts, com);
     for i in 0..3 {
-        let n = contacts[i].inward_normal;
         let (cn, ct) = (2 * i, 2 * i + 1);
-        // Equilibrium: Σ f_i = −F_d,  Σ r_i × f_i = −τ_d.
-        push(0, cn, n.x);
-        push(0, ct, t[i].x);
-        push(1, cn, n.y);
-        push(1, ct, t[i].y);
-        push(2, cn, cross2(r[i], n) / lever);
-        push(2, ct, cross2(r[i], t[i]) / lever);
         // −f_n ≤ −f_min;  f_t − μ f_n ≤ 0;  −f_t − μ f_n ≤ 0.
         let base = 3 + 3 * i;
-        push(base, cn, -1.0);
-        push(base + 1, cn, -mu);
-        push(base + 1, ct, 1.0);
-        push(base + 2, cn, -mu);
-        push(base + 2, ct, -1.0);
+        rows.push(base, cn, -1.0);
+        rows.push(base + 1, cn, -mu);
+        rows.push(base + 1, ct, 1.0);
+        rows.push(base + 2, cn, -mu);
+        rows.push(base + 2, ct, -1.0);
     }
-    let a = CscMatrix::new_from_triplets(12, 6, ri, ci, v);
     let mut b = vec![0.0; 12];
     b[0] = -disturbance.force_x_n;
     b[1] = -disturbance.force_y_n;
-    b[2] = -disturbance.torque_nm / lever;
+    b[2] = -disturbance.torque_nm / rows.lever;
     for i in 0..3 {
         b[3 + 3 * i] = -min_normal_n;
     }
@@ -171,22 +145,8 @@ pub fn grip_forces(
             vec![0.0; 6],
         ),
     };
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .build()
-        .map_err(|e| GripError::Solver(e.to_string()))?;
-    let cones = [ZeroConeT(3), NonnegativeConeT(9)];
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
-        .map_err(|e| GripError::Solver(format!("{e:?}")))?;
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-            return Err(GripError::Infeasible);
-        }
-        s => return Err(GripError::Solver(format!("{s:?}"))),
-    }
-    let x = &solver.solution.x;
+    let t = rows.tangents;
+    let x = solve(&p, &q, &rows.into_matrix(12, 6), &b, NonnegativeConeT(9))?;
     let normal_n = [x[0], x[2], x[4]];
     let tangential_n = [x[1], x[3], x[5]];
     let force_n =
@@ -216,76 +176,120 @@ pub fn even_squeeze(
     com: Point2<f64>,
     alpha_rad: f64,
 ) -> Result<[f64; 3], GripError> {
-    if !(alpha_rad >= 0.0 && alpha_rad < std::f64::consts::FRAC_PI_2) {
+    if !(0.0..std::f64::consts::FRAC_PI_2).contains(&alpha_rad) {
         return Err(GripError::InvalidInput {
             what: "friction half-angle (need 0 ≤ α < π/2)",
         });
     }
     let mu = alpha_rad.tan();
-    let r: [Vector2<f64>; 3] = contacts.map(|c| c.point - com);
-    let lever = r
-        .iter()
-        .map(nalgebra::Matrix::norm)
-        .fold(0.0, f64::max)
-        .max(1e-9);
-    let t: [Vector2<f64>; 3] =
-        contacts.map(|c| Vector2::new(-c.inward_normal.y, c.inward_normal.x));
     // x = [f_n1, f_t1, f_n2, f_t2, f_n3, f_t3, s]; minimise −s + ε Σ f_t².
-    let (mut ri, mut ci, mut v) = (Vec::new(), Vec::new(), Vec::new());
-    let mut push = |row: usize, col: usize, val: f64| {
-        if val != 0.0 {
-            ri.push(row);
-            ci.push(col);
-            v.push(val);
-        }
-    };
+    let mut rows = Triplets::with_equilibrium(contacts, com);
     let mut b = vec![0.0; 15];
     for i in 0..3 {
-        let n = contacts[i].inward_normal;
         let (cn, ct) = (2 * i, 2 * i + 1);
-        push(0, cn, n.x);
-        push(0, ct, t[i].x);
-        push(1, cn, n.y);
-        push(1, ct, t[i].y);
-        push(2, cn, cross2(r[i], n) / lever);
-        push(2, ct, cross2(r[i], t[i]) / lever);
         // s − f_n ≤ 0;  f_n ≤ 1;  ±f_t − μ f_n ≤ 0.
         let base = 3 + 4 * i;
-        push(base, 6, 1.0);
-        push(base, cn, -1.0);
-        push(base + 1, cn, 1.0);
+        rows.push(base, 6, 1.0);
+        rows.push(base, cn, -1.0);
+        rows.push(base + 1, cn, 1.0);
         b[base + 1] = 1.0;
-        push(base + 2, cn, -mu);
-        push(base + 2, ct, 1.0);
-        push(base + 3, cn, -mu);
-        push(base + 3, ct, -1.0);
+        rows.push(base + 2, cn, -mu);
+        rows.push(base + 2, ct, 1.0);
+        rows.push(base + 3, cn, -mu);
+        rows.push(base + 3, ct, -1.0);
     }
-    let a = CscMatrix::new_from_triplets(15, 7, ri, ci, v);
     let penalty = 1e-3;
     let p = CscMatrix::new_from_triplets(7, 7, vec![1, 3, 5], vec![1, 3, 5], vec![penalty; 3]);
     let q = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0];
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .build()
-        .map_err(|e| GripError::Solver(e.to_string()))?;
-    let cones = [ZeroConeT(3), NonnegativeConeT(12)];
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
-        .map_err(|e| GripError::Solver(format!("{e:?}")))?;
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-            return Err(GripError::Infeasible);
-        }
-        s => return Err(GripError::Solver(format!("{s:?}"))),
-    }
-    let x = &solver.solution.x;
+    let x = solve(&p, &q, &rows.into_matrix(15, 7), &b, NonnegativeConeT(12))?;
     // s ≤ 0 means no squeeze with every finger pushing exists (the zero force is the
     // only internal force inside the cones).
-    if !(x[6] > 1e-6) {
+    if x[6].is_nan() || x[6] <= 1e-6 {
         return Err(GripError::Infeasible);
     }
     let normal = [x[0], x[2], x[4]];
     let max = normal.iter().copied().fold(f64::MIN, f64::max);
     Ok(normal.map(|f| f / max))
+}
+
+/// The sparse constraint matrix of a grip program, built from triplets, with its first
+/// three rows the equilibrium of the contact forces: Σ f_i (x, y) and Σ r_i × f_i, the
+/// torque row divided by the lever scale so all rows are O(1). Unknowns 2i and 2i + 1
+/// are contact i's normal and tangential force.
+struct Triplets {
+    rows: Vec<usize>,
+    cols: Vec<usize>,
+    values: Vec<f64>,
+    /// The largest lever arm about the centre of mass (the torque rows' scale), metres.
+    lever: f64,
+    /// Each contact's tangent: the inward normal rotated +90°.
+    tangents: [Vector2<f64>; 3],
+}
+
+impl Triplets {
+    fn with_equilibrium(contacts: &[Contact; 3], com: Point2<f64>) -> Self {
+        let r: [Vector2<f64>; 3] = contacts.map(|c| c.point - com);
+        let lever = r
+            .iter()
+            .map(nalgebra::Matrix::norm)
+            .fold(0.0, f64::max)
+            .max(1e-9);
+        let tangents = contacts.map(|c| Vector2::new(-c.inward_normal.y, c.inward_normal.x));
+        let mut m = Self {
+            rows: Vec::with_capacity(32),
+            cols: Vec::with_capacity(32),
+            values: Vec::with_capacity(32),
+            lever,
+            tangents,
+        };
+        for i in 0..3 {
+            let (n, t) = (contacts[i].inward_normal, tangents[i]);
+            let (cn, ct) = (2 * i, 2 * i + 1);
+            m.push(0, cn, n.x);
+            m.push(0, ct, t.x);
+            m.push(1, cn, n.y);
+            m.push(1, ct, t.y);
+            m.push(2, cn, cross2(r[i], n) / lever);
+            m.push(2, ct, cross2(r[i], t) / lever);
+        }
+        m
+    }
+
+    fn push(&mut self, row: usize, col: usize, value: f64) {
+        if value != 0.0 {
+            self.rows.push(row);
+            self.cols.push(col);
+            self.values.push(value);
+        }
+    }
+
+    fn into_matrix(self, rows: usize, cols: usize) -> CscMatrix<f64> {
+        CscMatrix::new_from_triplets(rows, cols, self.rows, self.cols, self.values)
+    }
+}
+
+/// Solves min ½xᵀPx + qᵀx subject to the three equilibrium equalities and `inequalities`
+/// (Ax + s = b, s in the cones) with clarabel; the solution, or why there is none.
+fn solve(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    inequalities: clarabel::solver::SupportedConeT<f64>,
+) -> Result<Vec<f64>, GripError> {
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .build()
+        .map_err(|e| GripError::Solver(e.to_string()))?;
+    let cones = [ZeroConeT(3), inequalities];
+    let mut solver = DefaultSolver::new(p, q, a, b, &cones, settings)
+        .map_err(|e| GripError::Solver(format!("{e:?}")))?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solver.solution.x),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            Err(GripError::Infeasible)
+        }
+        s => Err(GripError::Solver(format!("{s:?}"))),
+    }
 }

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use grasplab::model::Model;
+use grasplab::trial::{BatchEntry, Job, LoopMode, RunConfig, run_jobs};
 
 /// A fresh directory under the system temp dir, unique per test name.
 pub fn temp_dir(name: &str) -> PathBuf {
@@ -66,4 +67,28 @@ pub fn preshape(
         *qi = chain.inverse(target, c.normal, None).unwrap().angles;
     }
     q
+}
+
+/// Runs `seeds` of every model in both loop modes and returns the entries.
+/// `finger_sigma_m` replaces the scenes' per-finger σ when given.
+pub fn run_both(
+    models: &[Model],
+    seeds: std::ops::Range<u64>,
+    finger_sigma_m: Option<f64>,
+) -> Vec<BatchEntry> {
+    let jobs: Vec<Job> = models
+        .iter()
+        .flat_map(|model| {
+            let run = RunConfig::of(model);
+            let run = finger_sigma_m.map_or(run, |s| run.with_finger_sigma_m(s));
+            [LoopMode::Open, LoopMode::Closed].map(|mode| (model, run.with_loop(mode)))
+        })
+        .flat_map(|(model, run)| {
+            seeds.clone().map(move |s| Job {
+                model,
+                run: run.with_seed(s),
+            })
+        })
+        .collect();
+    run_jobs(&jobs, true, &|| {})
 }

@@ -115,14 +115,13 @@ pub fn run_batch_cli(
                       label: &str,
                       entries: &[BatchEntry]|
      -> anyhow::Result<()> {
-        let group_of = |scene: &str| {
-            models
-                .iter()
-                .find(|m| m.name == scene)
-                .and_then(|m| m.group.clone())
-                .unwrap_or_else(|| scene.to_string())
-        };
-        let summary = grasplab::stats::summarise_by(entries, group_of);
+        let groups: std::collections::HashMap<&str, &str> = models
+            .iter()
+            .filter_map(|m| Some((m.name.as_str(), m.group.as_deref()?)))
+            .collect();
+        let summary = grasplab::stats::summarise_by(entries, |scene| {
+            groups.get(scene).copied().unwrap_or(scene).to_string()
+        });
         let seed = args.seed.unwrap_or(models[0].seed);
         let (json, csv) =
             grasplab::report::write_batch_results(&dir, models, seed, entries, &summary)
