@@ -68,8 +68,8 @@ pub fn wilson_interval(k: usize, n: usize, z: f64) -> (f64, f64) {
     (lo, hi)
 }
 
-/// The analytic prediction of the hold test (`predict_hold`, on the planned grasp)
-/// against the physical outcome, over the trials that ran a planned grasp.
+/// A prediction of the hold test against the physical outcome, over the trials it was
+/// made for.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 pub struct Confusion {
     /// Predicted to hold, and held.
@@ -80,11 +80,23 @@ pub struct Confusion {
     pub predicted_failed_but_held: usize,
     /// Predicted to fail, and failed.
     pub predicted_failed_and_failed: usize,
-    /// Trials without a prediction (a scene's own grasp, or no grasp found).
+    /// Trials without a prediction (for the planned grasp's: a scene's own grasp, or no
+    /// grasp found; at the squeeze: the trial ended before it).
     pub unpredicted: usize,
 }
 
 impl Confusion {
+    /// Counts one trial: its prediction (`None`: none was made) and its outcome.
+    pub fn add(&mut self, predicted_hold: Option<bool>, held: bool) {
+        match (predicted_hold, held) {
+            (Some(true), true) => self.predicted_held_and_held += 1,
+            (Some(true), false) => self.predicted_held_but_failed += 1,
+            (Some(false), true) => self.predicted_failed_but_held += 1,
+            (Some(false), false) => self.predicted_failed_and_failed += 1,
+            (None, _) => self.unpredicted += 1,
+        }
+    }
+
     /// Agreement of prediction and outcome over the predicted trials (NaN without any).
     pub fn agreement(&self) -> f64 {
         let agree = self.predicted_held_and_held + self.predicted_failed_and_failed;
@@ -108,8 +120,12 @@ pub struct ModeSummary {
     pub ci95: (f64, f64),
     /// Count per outcome cause, and of trials that could not run.
     pub causes: CauseCounts,
-    /// Prediction against outcome.
+    /// The planned grasp's prediction (`predict_hold`) against the outcome.
     pub confusion: Confusion,
+    /// The prediction at the squeeze (`predict_at_squeeze`, the stiffness model on the
+    /// contacts the squeeze made) against the outcome; trials that ended before the squeeze
+    /// are unpredicted.
+    pub confusion_at_squeeze: Confusion,
     /// Mean |tangential positioning error| over the fingers that touched, before and after
     /// the correction, mm (equal in open loop; NaN when no finger touched).
     pub mean_tangential_error_mm: (f64, f64),
@@ -154,6 +170,8 @@ pub struct Comparison {
     pub z: f64,
     /// One-sided p-value of the z-test for "closed loop succeeds more often".
     pub p_one_sided: f64,
+    /// (scene, seed) pairs both loops ran.
+    pub pairs: usize,
     /// Seeds that held closed but not open (the discordant pairs McNemar's test counts).
     pub only_closed_held: usize,
     /// Seeds that held open but not closed.
@@ -235,43 +253,19 @@ fn summarise_mode(mode: LoopMode, entries: &[&BatchEntry]) -> ModeSummary {
     let mut causes = CauseCounts::default();
     let mut held = 0;
     let mut confusion = Confusion::default();
+    let mut confusion_at_squeeze = Confusion::default();
     let (mut before, mut after, mut count) = (0.0, 0.0, 0usize);
     let mut pushed = PushSummary::default();
     for e in entries {
         match e {
             BatchEntry::Ran(r) => {
                 held += usize::from(r.hold.held);
-                match (&r.grasp, r.hold.held) {
-                    (
-                        GraspOrigin::Planner {
-                            predicted_hold: true,
-                            ..
-                        },
-                        true,
-                    ) => confusion.predicted_held_and_held += 1,
-                    (
-                        GraspOrigin::Planner {
-                            predicted_hold: true,
-                            ..
-                        },
-                        false,
-                    ) => confusion.predicted_held_but_failed += 1,
-                    (
-                        GraspOrigin::Planner {
-                            predicted_hold: false,
-                            ..
-                        },
-                        true,
-                    ) => confusion.predicted_failed_but_held += 1,
-                    (
-                        GraspOrigin::Planner {
-                            predicted_hold: false,
-                            ..
-                        },
-                        false,
-                    ) => confusion.predicted_failed_and_failed += 1,
-                    _ => confusion.unpredicted += 1,
-                }
+                let planned = match &r.grasp {
+                    GraspOrigin::Planner { predicted_hold, .. } => Some(*predicted_hold),
+                    _ => None,
+                };
+                confusion.add(planned, r.hold.held);
+                confusion_at_squeeze.add(r.hold.squeeze_prediction.map(|p| p.held), r.hold.held);
                 for p in &r.positioning {
                     before += p.tangential_before_mm();
                     after += p.tangential_after_mm();
@@ -301,6 +295,7 @@ fn summarise_mode(mode: LoopMode, entries: &[&BatchEntry]) -> ModeSummary {
         ci95: wilson_interval(held, n, 1.96),
         causes,
         confusion,
+        confusion_at_squeeze,
         mean_tangential_error_mm: (mean(before), mean(after)),
         pushed,
     }
@@ -369,9 +364,10 @@ fn summarise_modes(entries: &[&BatchEntry]) -> (Vec<ModeSummary>, Option<Compari
                 .collect()
         };
         let (open, closed) = (held_by_seed(LoopMode::Open), held_by_seed(LoopMode::Closed));
-        let (mut b, mut cc) = (0, 0);
+        let (mut b, mut cc, mut pairs) = (0, 0, 0);
         for (k, &h_closed) in &closed {
             if let Some(&h_open) = open.get(k) {
+                pairs += 1;
                 b += usize::from(h_closed && !h_open);
                 cc += usize::from(h_open && !h_closed);
             }
@@ -380,6 +376,7 @@ fn summarise_modes(entries: &[&BatchEntry]) -> (Vec<ModeSummary>, Option<Compari
             difference: c.success_rate - o.success_rate,
             z,
             p_one_sided: p,
+            pairs,
             only_closed_held: b,
             only_open_held: cc,
             mcnemar_p_one_sided: mcnemar_exact_one_sided(b, cc),
@@ -424,11 +421,14 @@ mod tests {
     }
 }
 
-/// One point of a sweep of success rate against positioning error.
+/// One point of a sweep of success rate against positioning error: one σ, one loop mode,
+/// over all scenes or one group.
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepPoint {
     /// Per-finger positioning σ, mm.
     pub finger_sigma_mm: f64,
+    /// The group of scenes (`None`: all of them).
+    pub group: Option<String>,
     /// Open or closed loop.
     pub loop_mode: LoopMode,
     /// Trials.
@@ -441,39 +441,73 @@ pub struct SweepPoint {
     pub ci95: (f64, f64),
     /// Mean |tangential error| at touch and at the squeeze, mm.
     pub mean_tangential_error_mm: (f64, f64),
+    /// The push before the squeeze.
+    pub pushed: PushSummary,
+    /// Agreement of the planned grasp's prediction with the outcome (NaN: none made).
+    pub agreement_planned: f64,
+    /// Agreement of the prediction at the squeeze with the outcome, over the squeezed
+    /// trials (NaN: none).
+    pub agreement_at_squeeze: f64,
 }
 
-/// The points of a sweep: for each σ (in the given order) and loop mode, the summary of
-/// the entries whose job has that σ and mode. `entries[k]` is the result of `jobs[k]`.
-/// Points without trials are left out.
-pub fn sweep_points(
+/// A sweep's summary at one σ: the batch summary of its trials, with its groups.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepSummary {
+    /// Per-finger positioning σ, mm.
+    pub finger_sigma_mm: f64,
+    /// The summary of the trials at this σ.
+    pub summary: BatchSummary,
+}
+
+/// The summaries of a sweep, one per σ in the given order, with the scenes gathered into
+/// groups by `group_of` as [`summarise_by`] does. `entries[k]` is the result of `jobs[k]`.
+pub fn sweep_summaries(
     jobs: &[crate::trial::SweepJob],
     entries: &[BatchEntry],
     sigmas_mm: &[f64],
-    modes: &[LoopMode],
-) -> Vec<SweepPoint> {
-    let mut points = Vec::new();
-    for &sigma in sigmas_mm {
-        for &mode in modes {
+    group_of: impl Fn(&str) -> String,
+) -> Vec<SweepSummary> {
+    sigmas_mm
+        .iter()
+        .map(|&sigma| {
             let of: Vec<BatchEntry> = jobs
                 .iter()
                 .zip(entries)
-                .filter(|(j, _)| j.finger_sigma_mm == sigma && j.job.run.loop_mode == mode)
+                .filter(|(j, _)| j.finger_sigma_mm == sigma)
                 .map(|(_, e)| e.clone())
                 .collect();
-            let summary = summarise(&of);
-            let Some(m) = summary.modes.first() else {
-                continue;
-            };
-            points.push(SweepPoint {
+            SweepSummary {
                 finger_sigma_mm: sigma,
-                loop_mode: mode,
-                trials: m.trials,
-                held: m.held,
-                success_rate: m.success_rate,
-                ci95: m.ci95,
-                mean_tangential_error_mm: m.mean_tangential_error_mm,
-            });
+                summary: summarise_by(&of, &group_of),
+            }
+        })
+        .collect()
+}
+
+/// The points of a sweep: for each σ (in order) and loop mode, over all scenes, then per
+/// group when there is more than one. Points without trials are left out.
+pub fn sweep_points(summaries: &[SweepSummary]) -> Vec<SweepPoint> {
+    let point = |sigma: f64, group: Option<&str>, m: &ModeSummary| SweepPoint {
+        finger_sigma_mm: sigma,
+        group: group.map(str::to_string),
+        loop_mode: m.loop_mode,
+        trials: m.trials,
+        held: m.held,
+        success_rate: m.success_rate,
+        ci95: m.ci95,
+        mean_tangential_error_mm: m.mean_tangential_error_mm,
+        pushed: m.pushed,
+        agreement_planned: m.confusion.agreement(),
+        agreement_at_squeeze: m.confusion_at_squeeze.agreement(),
+    };
+    let mut points = Vec::new();
+    for s in summaries {
+        let sigma = s.finger_sigma_mm;
+        points.extend(s.summary.modes.iter().map(|m| point(sigma, None, m)));
+        if s.summary.groups.len() > 1 {
+            for g in &s.summary.groups {
+                points.extend(g.modes.iter().map(|m| point(sigma, Some(&g.group), m)));
+            }
         }
     }
     points

@@ -160,4 +160,22 @@ fn a_comparison_batch_writes_both_loops_a_recording_per_trial_and_a_sweep_plot()
     assert_eq!(csv.lines().count(), 5, "{csv}");
     let png = image::open(sweep_dir.join("sweep.png")).unwrap();
     assert_eq!((png.width(), png.height()), (800, 520));
+    // Every trial of the sweep, σ first: 2 σ x 2 loops x 2 seeds.
+    let trials = std::fs::read_to_string(sweep_dir.join("sweep_trials.csv")).unwrap();
+    assert_eq!(trials.lines().count(), 9, "{trials}");
+    assert!(trials.starts_with("finger_sigma_mm,scene,"), "{trials}");
+    assert!(
+        trials
+            .lines()
+            .skip(1)
+            .all(|l| l.starts_with("0,") || l.starts_with("3,"))
+    );
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(sweep_dir.join("sweep_summary.json")).unwrap(),
+    )
+    .unwrap();
+    let sweep = summary["sweep"].as_array().unwrap();
+    assert_eq!(sweep.len(), 2);
+    assert_eq!(sweep[1]["finger_sigma_mm"], 3.0);
+    assert_eq!(sweep[1]["summary"]["comparison"]["pairs"], 2);
 }

@@ -32,6 +32,9 @@ fn box_force_closure_grasp_holds_the_protocol() {
             .all(|d| d.held && d.held_magnitude == d.target)
     );
     assert!(r.max_drift_mm < 2.0);
+    // The stiffness model of the squeezed contacts foretells it.
+    let p = r.squeeze_prediction.expect("the grasp was squeezed");
+    assert!(p.held && p.touching == 3, "{p:?}");
     // The squeeze reaches the commanded force order of magnitude on every finger.
     for f in &r.contact_force_n {
         assert!(*f > 1.0 && *f < 12.0, "contact force {f} N");
@@ -71,6 +74,8 @@ contacts = [{BOX_FC}]
     // It fails at the first sideways push (0°), not before the protocol starts.
     let first = &r.disturbances[0];
     assert!(!first.held, "{:?}", r.disturbances);
+    let p = r.squeeze_prediction.expect("the grasp was squeezed");
+    assert!(!p.held, "{p:?}");
 }
 
 #[test]
@@ -96,10 +101,14 @@ contacts = [{HEX_MID}]
     let failed = r.disturbances.iter().find(|d| !d.held).unwrap();
     assert!(failed.peak_drift_deg > 3.0, "{:?}", r.disturbances);
     assert!(failed.peak_drift_mm < 2.0, "{:?}", r.disturbances);
+    let p = r.squeeze_prediction.expect("the grasp was squeezed");
+    assert!(!p.held, "{p:?}");
     // The same grasp with friction resists the torque.
     let with_friction = common::scene_with("hexagon", 0.1, HEX_MID, "");
     let r = run(&with_friction);
     assert_eq!(r.cause, Cause::Held, "{}", r.detail);
+    let p = r.squeeze_prediction.expect("the grasp was squeezed");
+    assert!(p.held, "{p:?}");
 }
 
 #[test]
@@ -120,6 +129,8 @@ fn force_closure_grasp_fails_far_beyond_friction() {
     );
     let failed = r.disturbances.iter().find(|d| !d.held).unwrap();
     assert!(failed.held_magnitude < 40.0);
+    let p = r.squeeze_prediction.expect("the grasp was squeezed");
+    assert!(!p.held, "{p:?}");
 }
 
 #[test]

@@ -14,6 +14,7 @@
 //! [`PlannerParams::friction_half_angle_deg`].
 
 mod closure;
+mod compliance;
 mod contact;
 mod feasibility;
 mod focus;
@@ -31,6 +32,7 @@ pub use closure::{
     FocusPattern, GeometricClosure, cones_may_span, double_cones_intersect,
     force_closure_geometric, force_closure_wrench, normals_positively_span, ponce_faverjon_literal,
 };
+pub use compliance::{QuasiStatic, Response, SqueezedContact, respond, tip_stiffness};
 pub use contact::{Contact, FrictionCone, PreparedContact};
 pub use feasibility::{AlwaysFeasible, GraspFeasibility, RejectReason};
 pub use focus::{

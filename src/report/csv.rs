@@ -13,7 +13,8 @@ pub fn trials_csv(entries: &[BatchEntry]) -> String {
     let mut s = String::from(
         "scene,seed,object,loop,grasp,contacts_mm,predicted_hold,error_before_mm,error_after_mm,\
          correction_mm,motion_px,held,cause,max_drift_mm,max_drift_deg,contact_force_n,\
-         min_held_fraction,object_pushed_mm,error\n",
+         min_held_fraction,object_pushed_mm,object_pushed_deg,squeeze_predicted_hold,\
+         squeeze_predicted_drift_mm,error\n",
     );
     let join = |v: Vec<String>| v.join(";");
     for e in entries {
@@ -88,12 +89,18 @@ pub fn trials_csv(entries: &[BatchEntry]) -> String {
                 } else {
                     String::new()
                 };
-                let pushed = r
-                    .object_pushed
-                    .map_or(String::new(), |p| format!("{:.4}", p[0]));
+                let (pushed, pushed_deg) =
+                    r.object_pushed.map_or((String::new(), String::new()), |p| {
+                        (format!("{:.4}", p[0]), format!("{:.4}", p[1]))
+                    });
+                let (squeeze_held, squeeze_drift) = h
+                    .squeeze_prediction
+                    .map_or((String::new(), String::new()), |p| {
+                        (p.held.to_string(), format!("{:.4}", p.max_drift_mm))
+                    });
                 let _ = writeln!(
                     s,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{},{},{},",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{},{},{},{},{},{},",
                     r.scene,
                     r.seed,
                     r.object,
@@ -111,7 +118,10 @@ pub fn trials_csv(entries: &[BatchEntry]) -> String {
                     h.max_drift_deg,
                     forces,
                     min_held,
-                    pushed
+                    pushed,
+                    pushed_deg,
+                    squeeze_held,
+                    squeeze_drift
                 );
             }
             BatchEntry::Failed {
@@ -122,7 +132,7 @@ pub fn trials_csv(entries: &[BatchEntry]) -> String {
             } => {
                 let _ = writeln!(
                     s,
-                    "{scene},{seed},,{},,,,,,,,false,error,,,,,,\"{}\"",
+                    "{scene},{seed},,{},,,,,,,,false,error,,,,,,,,,\"{}\"",
                     loop_mode.as_str(),
                     error.to_string().replace('"', "'")
                 );

@@ -1,9 +1,10 @@
 //! Result files and human-readable summaries.
 //!
-//! `results.json` schema (version 3: the planned grasp carries its Table 1 row as data,
-//! `regions` with the other figures, instead of a preformatted `table`):
+//! `results.json` schema (version 4: the hold report carries the prediction made at the
+//! squeeze, the summaries its confusion matrix; version 3 put the planned grasp's Table 1
+//! row in as data):
 //! ```text
-//! { "schema": "grasplab.results/3",
+//! { "schema": "grasplab.results/4",
 //!   "crate_version": "0.1.0",
 //!   "scenes": [ {"name", "path", "object_notes": [str] (absent when none)} ], "seed": 1,
 //!   "summary": {...},                       (batches: per loop mode, see below)
@@ -27,13 +28,16 @@
 //!                           "detail": str,
 //!                           "approach": [ {"touched", "travel_mm", "touch_time_s"} x3 ],
 //!                           "squeeze_force_n": [3], "contact_force_n": [3], "final_contact_force_n": [3],
+//!                           "squeeze_prediction": null | { "held", "max_drift_mm" (null: unbounded),
+//!                                "max_rotation_deg", "worst": {disturbance as below}, "touching" },
 //!                           "max_drift_mm", "max_drift_deg", "final_drift_mm", "final_drift_deg",
 //!                           "disturbances": [ {"disturbance": {"kind": "force", "direction_deg"} | {"kind": "torque", "sign"},
 //!                                              "target", "held_magnitude", "held", "peak_drift_mm", "peak_drift_deg"} ],
 //!                           "sim_time_s", "steps" } }
 //!               | { "scene", "seed", "loop_mode", "error" } ] }
 //! summary: { "trials", "modes": [ { "loop_mode", "trials", "held", "success_rate", "ci95": [lo, hi],
-//!                                   "causes": {cause: n}, "confusion": {...}, "mean_tangential_error_mm": [before, after],
+//!                                   "causes": {cause: n}, "confusion": {...}, "confusion_at_squeeze": {...},
+//!                                   "mean_tangential_error_mm": [before, after],
 //!                                   "pushed": {"measured", "beyond_tolerance", "max_mm"} } ],
 //!           "groups": [ { "group", "scenes", "modes": [as above], "comparison" } ],  (by the scenes' `group` key, else per scene)
 //!            "comparison": null | { "difference", "z", "p_one_sided", "only_closed_held", "only_open_held",
@@ -59,7 +63,7 @@ use crate::model::Model;
 use crate::trial::{Disturbance, TrialResult};
 
 /// Schema identifier written into every `results.json`.
-pub const RESULTS_SCHEMA: &str = "grasplab.results/3";
+pub const RESULTS_SCHEMA: &str = "grasplab.results/4";
 
 /// Writing a result file failed.
 #[derive(Debug, Error)]
@@ -391,6 +395,18 @@ pub fn batch_summary_text(label: &str, summary: &crate::stats::BatchSummary) -> 
             c.predicted_failed_and_failed,
             c.unpredicted
         );
+        let q = &m.confusion_at_squeeze;
+        let _ = writeln!(
+            s,
+            "  prediction at the squeeze vs outcome: held/held {}, held/failed {}, failed/held {}, \
+             failed/failed {} (agreement {:.1} %), not squeezed {}",
+            q.predicted_held_and_held,
+            q.predicted_held_but_failed,
+            q.predicted_failed_but_held,
+            q.predicted_failed_and_failed,
+            100.0 * q.agreement(),
+            q.unpredicted
+        );
         let p = &m.pushed;
         let _ = writeln!(
             s,
@@ -418,19 +434,20 @@ pub fn batch_summary_text(label: &str, summary: &crate::stats::BatchSummary) -> 
     if summary.groups.len() > 1 {
         let _ = writeln!(
             s,
-            "  per group: held (95 % CI), prediction agreement, pushed beyond tolerance"
+            "  per group: held (95 % CI), prediction agreement (planned / at the squeeze), pushed beyond tolerance"
         );
         for g in &summary.groups {
             let mut line = format!("    {:<14} {:>3} scenes", g.group, g.scenes);
             for m in &g.modes {
                 let _ = write!(
                     line,
-                    " | {} {:>5.1} % ({:>5.1}-{:>5.1}) agree {:>5.1} % pushed {}/{}",
+                    " | {} {:>5.1} % ({:>5.1}-{:>5.1}) agree {:>5.1}/{:>5.1} % pushed {}/{}",
                     m.loop_mode.as_str(),
                     100.0 * m.success_rate,
                     100.0 * m.ci95.0,
                     100.0 * m.ci95.1,
                     100.0 * m.confusion.agreement(),
+                    100.0 * m.confusion_at_squeeze.agreement(),
                     m.pushed.beyond_tolerance,
                     m.pushed.measured
                 );
@@ -441,42 +458,130 @@ pub fn batch_summary_text(label: &str, summary: &crate::stats::BatchSummary) -> 
     s
 }
 
-/// Writes `sweep.csv` and `sweep.png` (success rate against σ, open and closed loop, with
-/// 95 % intervals) into `dir`.
+/// The files a sweep wrote.
+#[derive(Debug, Clone)]
+pub struct SweepFiles {
+    /// `sweep.csv`: one row per σ, group ("all" first) and loop mode.
+    pub csv: std::path::PathBuf,
+    /// `sweep.png`: success rate against σ over all scenes, both loops.
+    pub png: std::path::PathBuf,
+    /// `sweep_groups.png`: the same per group (absent with a single group).
+    pub groups_png: Option<std::path::PathBuf>,
+    /// `sweep_summary.json`: the batch summary at every σ (groups, causes, confusion
+    /// matrices, closed against open).
+    pub json: std::path::PathBuf,
+    /// `sweep_trials.csv`: the `trials.csv` rows of every σ, with σ first.
+    pub trials_csv: std::path::PathBuf,
+}
+
+/// Writes a sweep's files into `dir` ([`SweepFiles`]): `summaries` one per σ, `entries`
+/// the trials of each σ in the same order.
 pub fn write_sweep(
     dir: &Path,
     title: &str,
-    points: &[SweepPoint],
-) -> Result<(std::path::PathBuf, std::path::PathBuf), ReportError> {
+    summaries: &[crate::stats::SweepSummary],
+    entries: &[Vec<crate::trial::BatchEntry>],
+) -> Result<SweepFiles, ReportError> {
     create_dir(dir)?;
+    let points = crate::stats::sweep_points(summaries);
     let mut csv = String::from(
-        "finger_sigma_mm,loop,trials,held,success_rate,ci95_lo,ci95_hi,mean_tangential_error_before_mm,mean_tangential_error_after_mm\n",
+        "finger_sigma_mm,group,loop,trials,held,success_rate,ci95_lo,ci95_hi,\
+         mean_tangential_error_before_mm,mean_tangential_error_after_mm,pushed_beyond_tolerance,\
+         pushed_measured,prediction_agreement,squeeze_prediction_agreement\n",
     );
-    for p in points {
+    let nan_empty = |x: f64| {
+        if x.is_finite() {
+            format!("{x:.4}")
+        } else {
+            String::new()
+        }
+    };
+    for p in &points {
         let _ = writeln!(
             csv,
-            "{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4}",
+            "{},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{},{},{}",
             p.finger_sigma_mm,
+            p.group.as_deref().unwrap_or("all"),
             p.loop_mode.as_str(),
             p.trials,
             p.held,
             p.success_rate,
             p.ci95.0,
             p.ci95.1,
-            p.mean_tangential_error_mm.0,
-            p.mean_tangential_error_mm.1
+            nan_empty(p.mean_tangential_error_mm.0),
+            nan_empty(p.mean_tangential_error_mm.1),
+            p.pushed.beyond_tolerance,
+            p.pushed.measured,
+            nan_empty(p.agreement_planned),
+            nan_empty(p.agreement_at_squeeze)
         );
     }
     let csv_path = dir.join("sweep.csv");
     write_text(&csv_path, &csv)?;
+    let json_path = dir.join("sweep_summary.json");
+    write_json(
+        &json_path,
+        &serde_json::json!({ "schema": "grasplab.sweep/1", "sweep": summaries }),
+    )?;
+    let mut trials = String::new();
+    for (s, of) in summaries.iter().zip(entries) {
+        let rows = trials_csv(of);
+        let mut lines = rows.lines();
+        if trials.is_empty()
+            && let Some(header) = lines.next()
+        {
+            let _ = writeln!(trials, "finger_sigma_mm,{header}");
+        } else {
+            lines.next();
+        }
+        for line in lines {
+            let _ = writeln!(trials, "{},{line}", s.finger_sigma_mm);
+        }
+    }
+    let trials_path = dir.join("sweep_trials.csv");
+    write_text(&trials_path, &trials)?;
+    let all: Vec<SweepPoint> = points
+        .iter()
+        .filter(|p| p.group.is_none())
+        .cloned()
+        .collect();
     let png_path = dir.join("sweep.png");
-    let png = crate::fsio::AtomicFile::new(&png_path);
-    plot::sweep_png(png.temp_path(), title, points).map_err(|e| ReportError::Plot {
-        path: png_path.display().to_string(),
+    write_png(&png_path, |tmp| plot::sweep_png(tmp, title, &all))?;
+    let mut groups: Vec<(String, Vec<SweepPoint>)> = Vec::new();
+    for p in points.iter().filter(|p| p.group.is_some()) {
+        let g = p.group.clone().unwrap_or_default();
+        match groups.iter_mut().find(|(name, _)| *name == g) {
+            Some((_, v)) => v.push(p.clone()),
+            None => groups.push((g, vec![p.clone()])),
+        }
+    }
+    let groups_png = if groups.len() > 1 {
+        let path = dir.join("sweep_groups.png");
+        write_png(&path, |tmp| plot::sweep_groups_png(tmp, &groups))?;
+        Some(path)
+    } else {
+        None
+    };
+    Ok(SweepFiles {
+        csv: csv_path,
+        png: png_path,
+        groups_png,
+        json: json_path,
+        trials_csv: trials_path,
+    })
+}
+
+/// Writes a PNG through `draw` (which writes to the path it is given) atomically.
+fn write_png(
+    path: &Path,
+    draw: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), ReportError> {
+    let png = crate::fsio::AtomicFile::new(path);
+    draw(png.temp_path()).map_err(|e| ReportError::Plot {
+        path: path.display().to_string(),
         reason: e,
     })?;
-    png.commit().map_err(|e| io_error(&png_path, e))?;
-    Ok((csv_path, png_path))
+    png.commit().map_err(|e| io_error(path, e))
 }
 
 /// The first line of a plan-only run: what the camera and vision saw.

@@ -1,4 +1,5 @@
-//! The sweep plot (plotters, bitmap backend): success rate against positioning σ.
+//! The sweep plots (plotters, bitmap backend): success rate against positioning σ, over
+//! all scenes and per group.
 //!
 //! Text is drawn with DejaVu Sans (assets/fonts, its licence beside it), embedded in the
 //! binary so that a headless machine without system fonts still draws labels.
@@ -28,16 +29,58 @@ pub(super) fn sweep_png(path: &Path, title: &str, points: &[SweepPoint]) -> Resu
     register_font()?;
     let root = BitMapBackend::new(path, (800, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let max_sigma = points
+    let max_sigma = max_sigma(points);
+    sweep_chart(&root, title, points, max_sigma, 1.0)?;
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// Draws one small sweep chart per group (`groups` in order) into a PNG at `path`, all on
+/// the same axes.
+pub(super) fn sweep_groups_png(
+    path: &Path,
+    groups: &[(String, Vec<SweepPoint>)],
+) -> Result<(), String> {
+    register_font()?;
+    let cols = 4usize.min(groups.len()).max(1);
+    let rows = groups.len().div_ceil(cols).max(1);
+    let root = BitMapBackend::new(path, (cols as u32 * 400, rows as u32 * 300)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let max_sigma = groups
+        .iter()
+        .map(|(_, p)| max_sigma(p))
+        .fold(1.0f64, f64::max);
+    for ((group, points), area) in groups.iter().zip(root.split_evenly((rows, cols))) {
+        let trials = points.first().map_or(0, |p| p.trials);
+        let title = format!("{group} ({trials} trials per point)");
+        sweep_chart(&area, &title, points, max_sigma, 0.7)?;
+    }
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+fn max_sigma(points: &[SweepPoint]) -> f64 {
+    points
         .iter()
         .map(|p| p.finger_sigma_mm)
         .fold(0.0f64, f64::max)
-        .max(1.0);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(64)
+        .max(1.0)
+}
+
+fn sweep_chart<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    points: &[SweepPoint],
+    max_sigma: f64,
+    scale: f64,
+) -> Result<(), String> {
+    let px = |x: f64| (x * scale).round() as u32;
+    let font = |x: f64| ("sans-serif", x * scale);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, font(22.0))
+        .margin(px(16.0))
+        .x_label_area_size(px(48.0))
+        .y_label_area_size(px(64.0))
         .build_cartesian_2d(-0.2..max_sigma + 0.2, 0.0..1.02)
         .map_err(|e| e.to_string())?;
     chart
@@ -45,7 +88,7 @@ pub(super) fn sweep_png(path: &Path, title: &str, points: &[SweepPoint]) -> Resu
         .x_desc("per-finger positioning error σ [mm]")
         .y_desc("grasps held (95 % Wilson interval)")
         .y_label_formatter(&|y| format!("{:.0} %", y * 100.0))
-        .label_style(("sans-serif", 15))
+        .label_style(font(15.0))
         .draw()
         .map_err(|e| e.to_string())?;
     for (mode, colour, label) in [
@@ -83,16 +126,18 @@ pub(super) fn sweep_png(path: &Path, title: &str, points: &[SweepPoint]) -> Resu
                     p.success_rate,
                     p.ci95.1,
                     colour.filled(),
-                    8,
+                    px(8.0),
                 )
             }))
             .map_err(|e| e.to_string())?;
         chart
-            .draw_series(
-                series.iter().map(|p| {
-                    Circle::new((p.finger_sigma_mm + dx, p.success_rate), 4, colour.filled())
-                }),
-            )
+            .draw_series(series.iter().map(|p| {
+                Circle::new(
+                    (p.finger_sigma_mm + dx, p.success_rate),
+                    px(4.0),
+                    colour.filled(),
+                )
+            }))
             .map_err(|e| e.to_string())?;
     }
     chart
@@ -100,9 +145,8 @@ pub(super) fn sweep_png(path: &Path, title: &str, points: &[SweepPoint]) -> Resu
         .position(SeriesLabelPosition::LowerLeft)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .label_font(("sans-serif", 15))
+        .label_font(font(15.0))
         .draw()
         .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())?;
     Ok(())
 }

@@ -8,6 +8,7 @@
 
 use nalgebra::{Point2, Vector2};
 
+use super::hold_model::predict_at_squeeze;
 use super::observer::{Phase, TrialObserver};
 use super::outcome::{ApproachResult, Cause, DriftFigures, HoldReport, Measured, Verdict};
 use crate::FINGER_COUNT;
@@ -732,6 +733,7 @@ impl<'m> Execution<'m> {
         self.measured.contact_force_n = (0..FINGER_COUNT)
             .map(|i| self.world.tip_contact(i).normal_force_n)
             .collect();
+        self.measured.squeeze_prediction = Some(predict_at_squeeze(self.model, &self.world));
         Ok(Grasped {
             world: self.world,
             measured: self.measured,

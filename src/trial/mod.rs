@@ -10,6 +10,7 @@
 mod batch;
 mod closed_loop;
 mod execution;
+mod hold_model;
 pub mod observer;
 mod outcome;
 mod perturbation;
@@ -28,6 +29,10 @@ pub use closed_loop::{
     true_errors,
 };
 pub use execution::{Execution, Grasped, PlannedContact, planned_contacts};
+pub use hold_model::{
+    ProtocolEntry, SqueezePrediction, predict_at_squeeze, predict_from_contacts, protocol_wrenches,
+    squeezed_contacts,
+};
 pub use observer::{MatchSnapshot, NoObserver, Phase, StageTimes, TrialObserver};
 pub use outcome::{
     ApproachResult, Cause, Disturbance, DisturbanceResult, DriftFigures, HoldReport, Measured,

@@ -2,6 +2,8 @@
 
 use serde::Serialize;
 
+use super::hold_model::SqueezePrediction;
+
 /// Why a trial ended the way it did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -102,6 +104,9 @@ pub struct HoldReport {
     pub squeeze_force_n: Vec<f64>,
     /// Measured normal contact force per finger at the lift, N.
     pub contact_force_n: Vec<f64>,
+    /// The hold test foretold from the squeezed contacts (absent when the trial ended
+    /// before the squeeze).
+    pub squeeze_prediction: Option<SqueezePrediction>,
     /// Measured normal contact force per finger at the end of the trial, N.
     pub final_contact_force_n: Vec<f64>,
     /// Largest translation drift of the object relative to the palm after the lift, mm.
@@ -130,6 +135,8 @@ pub struct Measured {
     pub squeeze_force_n: Vec<f64>,
     /// Measured normal contact force per finger at the lift, N.
     pub contact_force_n: Vec<f64>,
+    /// The prediction made at the end of the squeeze.
+    pub squeeze_prediction: Option<SqueezePrediction>,
     /// The disturbance protocol so far.
     pub disturbances: Vec<DisturbanceResult>,
 }
@@ -183,6 +190,7 @@ impl HoldReport {
             approach: measured.approach,
             squeeze_force_n: measured.squeeze_force_n,
             contact_force_n: measured.contact_force_n,
+            squeeze_prediction: measured.squeeze_prediction,
             final_contact_force_n,
             max_drift_mm: d.max.0 * 1e3,
             max_drift_deg: d.max.1.to_degrees(),
@@ -203,6 +211,7 @@ impl HoldReport {
             approach: Vec::new(),
             squeeze_force_n: Vec::new(),
             contact_force_n: Vec::new(),
+            squeeze_prediction: None,
             final_contact_force_n: Vec::new(),
             max_drift_mm: 0.0,
             max_drift_deg: 0.0,

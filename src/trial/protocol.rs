@@ -6,11 +6,12 @@
 use nalgebra::{Point2, Vector2};
 
 use super::execution::{Execution, Grasped, conclude, physics_error, planned_contacts};
+use super::hold_model::protocol_wrenches;
 use super::observer::{Phase, TrialObserver};
 use super::outcome::{Cause, Disturbance, DisturbanceResult, DriftFigures, HoldReport, Verdict};
 use super::statics::squeeze_forces_for;
 use crate::FINGER_COUNT;
-use crate::geometry::{Pose2, wrap_angle};
+use crate::geometry::wrap_angle;
 use crate::model::{GraspSpec, Model};
 use crate::world::World;
 
@@ -81,21 +82,11 @@ pub fn hold_test(model: &Model, grasped: Grasped, observer: &mut dyn TrialObserv
 
     // Disturbance protocol.
     let palm = world.palm_pose();
-    let mut protocol: Vec<(Disturbance, f64)> = (0..t.disturbance_directions)
-        .map(|k| {
-            let deg = 360.0 * k as f64 / t.disturbance_directions as f64;
-            (
-                Disturbance::Force { direction_deg: deg },
-                t.disturbance_force_n,
-            )
-        })
-        .collect();
-    protocol.push((Disturbance::Torque { sign: 1.0 }, t.disturbance_torque_nm));
-    protocol.push((Disturbance::Torque { sign: -1.0 }, t.disturbance_torque_nm));
     let ramp = (t.disturbance_ramp_s / dt).ceil().max(1.0) as u64;
     let hold = (t.disturbance_hold_s / dt).ceil() as u64;
     let relax = (t.disturbance_relax_s / dt).ceil() as u64;
-    for (dist, target) in protocol {
+    for entry in protocol_wrenches(model, &palm) {
+        let (dist, target) = (entry.disturbance, entry.target);
         let mut result = DisturbanceResult {
             disturbance: dist,
             target,
@@ -112,7 +103,8 @@ pub fn hold_test(model: &Model, grasped: Grasped, observer: &mut dyn TrialObserv
             } else {
                 0.0
             };
-            apply(&mut world, &palm, dist, mag);
+            let (force_n, torque_nm) = entry.wrench(mag);
+            world.set_disturbance(force_n, torque_nm);
             step_or_fail!(Phase::Disturb, &tracker);
             let (d, a) = tracker.update(&world);
             result.peak_drift_mm = tracker.peak_m * 1e3;
@@ -143,7 +135,7 @@ pub fn hold_test(model: &Model, grasped: Grasped, observer: &mut dyn TrialObserv
         result.held = true;
         measured.disturbances.push(result);
     }
-    apply(&mut world, &palm, Disturbance::Torque { sign: 1.0 }, 0.0);
+    world.set_disturbance(Vector2::zeros(), 0.0);
     let f = Verdict {
         cause: Cause::Held,
         detail: format!(
@@ -152,17 +144,6 @@ pub fn hold_test(model: &Model, grasped: Grasped, observer: &mut dyn TrialObserv
         ),
     };
     conclude(measured, &world, Some(tracker.figures()), f)
-}
-
-fn apply(world: &mut World, palm: &Pose2, dist: Disturbance, mag: f64) {
-    match dist {
-        Disturbance::Force { direction_deg } => {
-            let a = direction_deg.to_radians();
-            let f = palm.transform_vector(Vector2::new(a.cos(), a.sin())) * mag;
-            world.set_disturbance(f, 0.0);
-        }
-        Disturbance::Torque { sign } => world.set_disturbance(Vector2::zeros(), sign * mag),
-    }
 }
 
 /// After the drift tolerance is exceeded, keeps the current load for a short window and

@@ -181,8 +181,25 @@ pub fn run_sweep(
     let entries = run_jobs_cli(args, sweep.len(), &job_at, &progress);
     progress.bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
-    let points = grasplab::stats::sweep_points(&sweep, &entries, sigmas, &modes);
-    for p in &points {
+    let groups: std::collections::HashMap<&str, &str> = models
+        .iter()
+        .filter_map(|m| Some((m.name.as_str(), m.group.as_deref()?)))
+        .collect();
+    let group_of = |scene: &str| groups.get(scene).copied().unwrap_or(scene).to_string();
+    let summaries = grasplab::stats::sweep_summaries(&sweep, &entries, sigmas, group_of);
+    let by_sigma: Vec<Vec<BatchEntry>> = sigmas
+        .iter()
+        .map(|&sigma| {
+            sweep
+                .iter()
+                .zip(&entries)
+                .filter(|(j, _)| j.finger_sigma_mm == sigma)
+                .map(|(_, e)| e.clone())
+                .collect()
+        })
+        .collect();
+    let points = grasplab::stats::sweep_points(&summaries);
+    for p in points.iter().filter(|p| p.group.is_none()) {
         writeln!(
             out,
             "σ = {} mm, {} loop: held {}/{} = {:.1} % (95 % CI {:.1}-{:.1} %); |tangential error| {:.2} -> {:.2} mm",
@@ -209,12 +226,32 @@ pub fn run_sweep(
         args.trials * models.len() as u64,
         args.trials
     );
-    let (csv, png) = grasplab::report::write_sweep(&dir, &title, &points)?;
+    let files = grasplab::report::write_sweep(&dir, &title, &summaries, &by_sigma)?;
+    for s in &summaries {
+        if let Some(c) = &s.summary.comparison {
+            writeln!(
+                out,
+                "σ = {} mm: same outcome in both loops on {}/{} pairs; {} held only closed, {} only open (McNemar one-sided p = {:.2e})",
+                s.finger_sigma_mm,
+                c.pairs - c.only_closed_held - c.only_open_held,
+                c.pairs,
+                c.only_closed_held,
+                c.only_open_held,
+                c.mcnemar_p_one_sided
+            )?;
+        }
+    }
     writeln!(
         out,
-        "  sweep: {}  plot: {}  ({} trials in {:.1} s wall)",
-        csv.display(),
-        png.display(),
+        "  sweep: {}  plot: {}{}  summary: {}  trials: {}  ({} trials in {:.1} s wall)",
+        files.csv.display(),
+        files.png.display(),
+        files
+            .groups_png
+            .as_ref()
+            .map_or(String::new(), |p| format!(", per group {}", p.display())),
+        files.json.display(),
+        files.trials_csv.display(),
         entries.len(),
         wall
     )?;
