@@ -94,6 +94,31 @@ fn along_a_straight_edge_the_tangent_is_left_undetermined() {
 }
 
 #[test]
+fn each_scene_draws_its_own_errors_and_both_loops_share_them() {
+    use grasplab::trial::{LoopMode, RunConfig, TrialSetup};
+    let a = common::scene_with(
+        "box",
+        0.1,
+        "{ edge = 2, at = 0.5 }, { edge = 0, at = 0.25 }, { edge = 0, at = 0.75 }",
+        "[errors]\nfinger_sigma_mm = 3.0\n",
+    );
+    let mut b = a.clone();
+    b.name = format!("{}_copy", a.name);
+    let run = RunConfig::of(&a).with_seed(7);
+    let errors = |m: &Model, run: &RunConfig| TrialSetup::new(m, run).errors;
+    assert_eq!(errors(&a, &run), errors(&a, &run));
+    assert_eq!(
+        errors(&a, &run.with_loop(LoopMode::Open)),
+        errors(&a, &run.with_loop(LoopMode::Closed))
+    );
+    // Another scene at the same seed: an independent draw, not the same one.
+    assert_ne!(
+        errors(&a, &run).finger_offsets_m,
+        errors(&b, &run).finger_offsets_m
+    );
+}
+
+#[test]
 fn the_errors_of_a_trial_are_drawn_from_its_seed() {
     let e = grasplab::model::ErrorModel {
         finger_sigma_m: 3e-3,

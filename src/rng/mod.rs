@@ -70,6 +70,14 @@ pub fn seed_for_index(seed: u64, index: usize) -> u64 {
     seed.wrapping_add((index as u64 + 1).wrapping_mul(GOLDEN))
 }
 
+/// A stable 64-bit key of a name (FNV-1a): the same bytes give the same key on every
+/// platform and build, so a scene's name can seed its own streams.
+pub fn name_key(name: &str) -> u64 {
+    name.bytes().fold(0xCBF2_9CE4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01B3)
+    })
+}
+
 /// A model's fixed seed (a sensor's, say) combined with a trial's seed: fresh draws per
 /// trial, reproducible from both.
 pub fn seed_for_trial(model_seed: u64, trial_seed: u64) -> u64 {

@@ -166,9 +166,21 @@ pub struct TrialSetup {
 }
 
 impl TrialSetup {
+    /// The seed of the positioning errors of trial `seed` of `model`'s scene: its name's
+    /// key ([`crate::rng::name_key`]) combined with the trial's seed.
+    pub fn error_seed(model: &Model, seed: u64) -> u64 {
+        seed_for_trial(crate::rng::name_key(&model.name), seed)
+    }
+
     /// Draws the trial's errors and derives its state.
+    ///
+    /// The errors come from the scene's name and the trial's seed together
+    /// ([`TrialSetup::error_seed`]): seed 3 of two scenes draws two independent sets of
+    /// errors, so a batch over many scenes samples as many error draws as it has trials (a
+    /// corpus figure over 320 scenes and 3 seeds is not 3 draws shared by every scene),
+    /// while both loops of one scene and seed still share theirs (the paired comparison).
     pub fn new(model: &Model, run: &RunConfig) -> Self {
-        let errors = TrialErrors::draw(&run.errors, run.seed);
+        let errors = TrialErrors::draw(&run.errors, Self::error_seed(model, run.seed));
         let mut camera = model.camera.clone();
         if errors.moves_camera() {
             // The camera's calibration speaks mm and degrees (its file's units).
