@@ -90,6 +90,16 @@ fn on_unseen_objects_the_closed_loop_beats_the_open_loop_and_both_hold_most() {
         c.only_closed_held,
         c.only_open_held
     );
+    // The prediction at the squeeze agrees with the hold test on the squeezed trials.
+    for m in &s.modes {
+        let q = &m.confusion_at_squeeze;
+        assert!(
+            q.agreement() >= SQUEEZE_AGREEMENT_FLOOR,
+            "{} loop: the prediction at the squeeze agrees on {:.1} % ({q:?})",
+            m.loop_mode.as_str(),
+            100.0 * q.agreement()
+        );
+    }
 }
 
 #[test]
@@ -124,12 +134,20 @@ fn without_positioning_error_the_closed_loop_changes_almost_nothing() {
 // σ = 3 mm, 3 seeds, both loops: open 70.7 %, closed 77.8 %; 98 seeds held only closed
 // against 30 only open of 960 pairs): each rate less four standard errors of a 160-trial
 // subset (≈ 3.5 points each). They catch a regression, not a wobble; the README gives the
-// report half's figures.
+// report half's figures. Those development figures were measured when every scene drew
+// the same errors for a seed; with each scene drawing its own (the design now) the same
+// run gave open 75.0 %, closed 77.5 % (45 only closed, 21 only open), and the bars were
+// left where they were.
 
 /// Closed-loop floor at σ = 3 mm.
 const CLOSED_FLOOR: f64 = 0.64;
 /// Open-loop floor at σ = 3 mm.
 const OPEN_FLOOR: f64 = 0.56;
+/// Agreement of the prediction at the squeeze with the hold test, over the squeezed
+/// trials at σ = 3 mm: measured on the development half (3 seeds, each scene drawing its
+/// own errors) at 91.5 % open and 92.4 % closed over ≈ 860 squeezed trials each, less four
+/// standard errors of a ≈ 150-trial subset (≈ 2.3 points each).
+const SQUEEZE_AGREEMENT_FLOOR: f64 = 0.82;
 /// Without positioning error, the share of (outline, seed) pairs whose outcome the
 /// closed loop leaves as the open loop had it (issue 12 asks 99 %; measured before this
 /// change on the report half, 95.6 %).

@@ -83,9 +83,13 @@ fn sweep_chart<DB: DrawingBackend>(
         .y_label_area_size(px(64.0))
         .build_cartesian_2d(-0.2..max_sigma + 0.2, 0.0..1.02)
         .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc("per-finger positioning error σ [mm]")
+    let mut mesh = chart.configure_mesh();
+    if scale < 1.0 {
+        // Small multiples: the major grid only; the fine grid, drawn ten times over, made
+        // most of the image's size and little of its legibility.
+        mesh.light_line_style(TRANSPARENT);
+    }
+    mesh.x_desc("per-finger positioning error σ [mm]")
         .y_desc("grasps held (95 % Wilson interval)")
         .y_label_formatter(&|y| format!("{:.0} %", y * 100.0))
         .label_style(font(15.0))

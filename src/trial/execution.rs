@@ -360,6 +360,13 @@ impl<'m> Execution<'m> {
     }
 
     /// The simulated world (read-only: the hand acts on it through its moves only).
+    /// How far behind its contact each approach starts (the scene's clearance), metres:
+    /// the planner checked every approach path from there.
+    pub fn approach_clearance_m(&self) -> f64 {
+        self.model.trial.approach_clearance_m
+    }
+
+    /// The world as the hand has left it.
     pub fn world(&self) -> &World {
         &self.world
     }

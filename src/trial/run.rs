@@ -303,6 +303,7 @@ pub fn run_trial(
             polygon.as_ref(),
             &mut matcher,
             &model.closed_loop,
+            run.errors.finger_sigma_m,
             r_tip,
             observer,
         );

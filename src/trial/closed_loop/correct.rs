@@ -253,8 +253,10 @@ pub fn measure_touch(
 /// vector is the fingertip's offset from where its kinematics put it. When the match
 /// determines the tangential offset, the finger moves to cancel it (measured again, up to
 /// `max_iterations` moves) while the residual exceeds the margin. When it does not (a
-/// straight edge), the finger probes the nearest convex vertex of its edge in the camera's
-/// polygon: it touches `probe_inset` from it, where the match determines both components.
+/// straight edge), and the hand's positioning σ (`prior_sigma_m`, the one it plans with)
+/// exceeds the margin, the finger probes the nearest convex vertex of its edge in the
+/// camera's polygon: it touches `probe_inset` from it, where the match determines both
+/// components.
 /// A probe that does not see the vertex steps `probe_step` closer; one that finds no
 /// surface (the finger is beyond the vertex) steps back by twice that; up to
 /// `probe_attempts` touches. The offset along the edge found at the vertex is the same at
@@ -270,9 +272,14 @@ pub fn correct(
     polygon: Option<&Polygon>,
     matcher: &mut TouchMatcher,
     params: &ClosedLoopParams,
+    prior_sigma_m: f64,
     r_tip: f64,
     observer: &mut dyn TrialObserver,
 ) -> Result<[Vec<CorrectionStep>; FINGER_COUNT], CorrectionStop> {
+    // A probe costs touches near a vertex, which can push the object or leave the reach;
+    // it pays only when the error it would find is likely to exceed what the correction
+    // acts on: the hand's own positioning σ above the margin.
+    let probing_pays = prior_sigma_m > params.margin_m;
     let mut steps: [Vec<CorrectionStep>; FINGER_COUNT] = Default::default();
     let tangent = |i: usize| Vector2::new(-planned[i].normal.y, planned[i].normal.x);
 
@@ -314,9 +321,17 @@ pub fn correct(
         (ex.touched_tip(i) - planned[i].tip_at_contact).dot(&planned[i].normal)
     });
     // A target `along` the tangent from the planned contact (on the contour) and its
-    // fingertip at the finger's depth.
+    // fingertip at the finger's depth. Each move backs off `retract` behind its target;
+    // the depth is kept where that start stays inside the approach the planner checked
+    // (from `clearance` behind the contact): a finger that touched far before its contact
+    // (another part of a concave outline) would otherwise start its next move outside
+    // the workspace (report half, σ = 1 mm: 15 of the 27 pairs the closed loop lost ended
+    // unreachable; letter_017, seed 2, traced: so).
+    let min_depth = params.retract_m - ex.approach_clearance_m();
     let target = |i: usize, along: f64, depth: f64| PlannedContact {
-        tip_at_contact: planned[i].tip_at_contact + tangent(i) * along + planned[i].normal * depth,
+        tip_at_contact: planned[i].tip_at_contact
+            + tangent(i) * along
+            + planned[i].normal * depth.max(min_depth),
         normal: planned[i].normal,
     };
     let along_of =
@@ -341,7 +356,7 @@ pub fn correct(
         }
         next[i] = if found.tangential.is_some() {
             decide_at_contact(0.0, &found, 0, params)
-        } else if step.matched.is_some() && params.probe_attempts > 0 {
+        } else if step.matched.is_some() && params.probe_attempts > 0 && probing_pays {
             // The nearest convex end of the edge whose probe the finger can reach.
             let sites = polygon.map_or_else(Vec::new, |p| {
                 probe_sites(p, planned[i].contact_point(r_tip), planned[i].normal)
