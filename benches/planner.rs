@@ -186,9 +186,12 @@ fn print_medians() {
     );
     println!("  baseline: clarabel LP {:8.1} ns", lp * 1e9);
 
+    // The seed's planner (midpoint contacts, no robust ranking): the figures this bench
+    // has always reported. The default samples 5 contacts per region, which at 200
+    // regions is 1.7e8 triples (the bench ran out of its time and 6 GB with it).
     let params = PlannerParams {
         fingertip_radius_m: FINGERTIP_M,
-        ..Default::default()
+        ..PlannerParams::seed_paper()
     };
     println!("grasp map (midpoint contacts, alpha = 17 deg, AlwaysFeasible), median:");
     for (n, reps) in [(10usize, 51usize), (50, 21), (200, 5)] {
@@ -246,7 +249,7 @@ fn benches(c: &mut Criterion) {
 
     let params = PlannerParams {
         fingertip_radius_m: FINGERTIP_M,
-        ..Default::default()
+        ..PlannerParams::seed_paper()
     };
     let mut g = c.benchmark_group("grasp_map");
     g.sample_size(10);

@@ -32,6 +32,7 @@ fn default_scene_runs_and_writes_results_json() {
         assert!(stdout.contains(f), "{f} missing: {stdout}");
     }
     assert!(stdout.contains("recording.rrd"), "{stdout}");
+    assert!(stdout.contains("predicted at the squeeze: "), "{stdout}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out_dir.join("results.json")).unwrap())
             .unwrap();

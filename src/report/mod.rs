@@ -259,6 +259,23 @@ pub fn trial_summary(r: &TrialResult) -> String {
             list(&h.squeeze_force_n)
         );
     }
+    if let Some(p) = &h.squeeze_prediction {
+        let figure = |x: f64, unit: &str| {
+            if x.is_finite() {
+                format!("{x:.3}{unit}")
+            } else {
+                "unbounded".to_string()
+            }
+        };
+        let _ = writeln!(
+            s,
+            "  predicted at the squeeze: {} (stiffness model over the protocol: drift up to {} / {}, {} fingertips pressing)",
+            if p.held { "hold" } else { "fail" },
+            figure(p.max_drift_mm, " mm"),
+            figure(p.max_rotation_deg, "°"),
+            p.touching
+        );
+    }
     let _ = writeln!(
         s,
         "  drift: max {:.3} mm / {:.3}°, final {:.3} mm / {:.3}°   ({:.2} s simulated, {} steps)",
