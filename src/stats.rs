@@ -459,27 +459,39 @@ pub struct SweepSummary {
     pub summary: BatchSummary,
 }
 
-/// The summaries of a sweep, one per σ in the given order, with the scenes gathered into
-/// groups by `group_of` as [`summarise_by`] does. `entries[k]` is the result of `jobs[k]`.
-pub fn sweep_summaries(
+/// A sweep's entries split by σ, in the order of `sigmas_mm`: `entries[k]` is the result of
+/// `jobs[k]`, and each goes to its job's σ (not to its position).
+pub fn entries_by_sigma(
     jobs: &[crate::trial::SweepJob],
     entries: &[BatchEntry],
     sigmas_mm: &[f64],
+) -> Vec<Vec<BatchEntry>> {
+    sigmas_mm
+        .iter()
+        .map(|&sigma| {
+            jobs.iter()
+                .zip(entries)
+                .filter(|(j, _)| j.finger_sigma_mm == sigma)
+                .map(|(_, e)| e.clone())
+                .collect()
+        })
+        .collect()
+}
+
+/// The summaries of a sweep, one per σ: `by_sigma[k]` the entries of `sigmas_mm[k]`
+/// ([`entries_by_sigma`]), the scenes gathered into groups by `group_of` as
+/// [`summarise_by`] does.
+pub fn sweep_summaries(
+    sigmas_mm: &[f64],
+    by_sigma: &[Vec<BatchEntry>],
     group_of: impl Fn(&str) -> String,
 ) -> Vec<SweepSummary> {
     sigmas_mm
         .iter()
-        .map(|&sigma| {
-            let of: Vec<BatchEntry> = jobs
-                .iter()
-                .zip(entries)
-                .filter(|(j, _)| j.finger_sigma_mm == sigma)
-                .map(|(_, e)| e.clone())
-                .collect();
-            SweepSummary {
-                finger_sigma_mm: sigma,
-                summary: summarise_by(&of, &group_of),
-            }
+        .zip(by_sigma)
+        .map(|(&sigma, of)| SweepSummary {
+            finger_sigma_mm: sigma,
+            summary: summarise_by(of, &group_of),
         })
         .collect()
 }

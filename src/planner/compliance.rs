@@ -48,6 +48,18 @@ pub struct SqueezedContact {
     pub stiffness_n_per_m: Matrix2<f64>,
 }
 
+impl SqueezedContact {
+    /// Whether the fingertip presses on the object (a positive normal force).
+    pub fn presses(&self) -> bool {
+        self.force_on_object_n.dot(&self.normal_into_object) > 0.0
+    }
+
+    /// The contact tangent t = (−n_y, n_x).
+    fn tangent(&self) -> Vector2<f64> {
+        Vector2::new(-self.normal_into_object.y, self.normal_into_object.x)
+    }
+}
+
 /// A contact's state in the quasi-static solution.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum State {
@@ -136,7 +148,7 @@ impl<'a> QuasiStatic<'a> {
             com,
             mu,
             state: contacts.map(|c| {
-                if c.force_on_object_n.dot(&c.normal_into_object) > 0.0 {
+                if c.presses() {
                     State::Stick
                 } else {
                     State::Separated
@@ -161,7 +173,7 @@ impl<'a> QuasiStatic<'a> {
         let mut last = Response::unbounded(0, 0);
         for _ in 0..MAX_PASSES {
             let counts = count(&state);
-            let Some((delta, slip)) = solve(
+            let Some(delta) = solve(
                 self.contacts,
                 &state,
                 &anchor,
@@ -173,10 +185,10 @@ impl<'a> QuasiStatic<'a> {
                 return Response::unbounded(counts.0, counts.1);
             };
             let mut next = state;
+            let slip = |i: usize| delta[3 + i];
             for (i, c) in self.contacts.iter().enumerate() {
-                let n = c.normal_into_object;
-                let t = Vector2::new(-n.y, n.x);
-                let f = force_after(c, self.com, &delta, slip[i]);
+                let (n, t) = (c.normal_into_object, c.tangent());
+                let f = force_after(c, self.com, &delta, slip(i));
                 let (fn_, ft) = (f.dot(&n), f.dot(&t));
                 next[i] = match state[i] {
                     State::Separated => {
@@ -186,7 +198,7 @@ impl<'a> QuasiStatic<'a> {
                             .try_inverse()
                             .map_or_else(Vector2::zeros, |k_inv| k_inv * c.force_on_object_n);
                         let u = point_motion(c.point_in_world - self.com, &delta);
-                        if c.force_on_object_n.dot(&n) > 0.0 && (rest - u).dot(&n) > 0.0 {
+                        if c.presses() && (rest - u).dot(&n) > 0.0 {
                             // It sticks where its fingertip rests: no tangential spring
                             // force.
                             let k = c.stiffness_n_per_m;
@@ -205,7 +217,7 @@ impl<'a> QuasiStatic<'a> {
                     }
                     // Friction on the object points the way the fingertip slips relative to
                     // it; a slip against the assumed side means the contact sticks.
-                    State::Slide(side) if (slip[i] - self.slip[i]) * f64::from(side) < 0.0 => {
+                    State::Slide(side) if (slip(i) - self.slip[i]) * f64::from(side) < 0.0 => {
                         State::Stick
                     }
                     s => s,
@@ -223,7 +235,7 @@ impl<'a> QuasiStatic<'a> {
                 self.delta = delta;
                 for (i, s) in state.iter().enumerate() {
                     if let State::Slide(_) = s {
-                        anchor[i] = slip[i];
+                        anchor[i] = slip(i);
                     }
                 }
                 self.slip = anchor;
@@ -269,14 +281,12 @@ fn force_after(
     delta: &SVector<f64, N>,
     slip: f64,
 ) -> Vector2<f64> {
-    let n = c.normal_into_object;
-    let t = Vector2::new(-n.y, n.x);
-    let v = point_motion(c.point_in_world - com, delta) + t * slip;
+    let v = point_motion(c.point_in_world - com, delta) + c.tangent() * slip;
     c.force_on_object_n - c.stiffness_n_per_m * v
 }
 
-/// Solves the linear equilibrium for one contact state: (δ, per-contact slip), or `None`
-/// when the held contacts leave the object free in some direction. A sticking contact's
+/// Solves the linear equilibrium for one contact state: (δ, then each contact's slip), or
+/// `None` when the held contacts leave the object free in some direction. A sticking contact's
 /// fingertip keeps its accumulated slip `anchor`; a sliding one's slip is unknown.
 fn solve(
     contacts: &[SqueezedContact; FINGER_COUNT],
@@ -286,7 +296,7 @@ fn solve(
     mu: f64,
     force_n: Vector2<f64>,
     torque_nm: f64,
-) -> Option<(SVector<f64, N>, [f64; FINGER_COUNT])> {
+) -> Option<SVector<f64, N>> {
     let mut a = SMatrix::<f64, N, N>::zeros();
     let mut b = SVector::<f64, N>::zeros();
     b[0] = force_n.x;
@@ -303,8 +313,7 @@ fn solve(
         }
         let r = c.point_in_world - com;
         let k = c.stiffness_n_per_m;
-        let n = c.normal_into_object;
-        let t = Vector2::new(-n.y, n.x);
+        let (n, t) = (c.normal_into_object, c.tangent());
         // K G: the force change per unit of (dx, dy, dθ).
         let kg = [
             k.column(0).into_owned(),
@@ -358,9 +367,7 @@ fn solve(
     if min_pivot < scale * 1e-9 {
         return None;
     }
-    let x = lu.solve(&b)?;
-    let slip = [x[3], x[4], x[5]];
-    Some((x, slip))
+    lu.solve(&b)
 }
 
 #[cfg(test)]

@@ -540,18 +540,10 @@ pub fn write_sweep(
         &json_path,
         &serde_json::json!({ "schema": "grasplab.sweep/1", "sweep": summaries }),
     )?;
-    let mut trials = String::new();
+    // `trials.csv` of each σ, its header once, σ first.
+    let mut trials = format!("finger_sigma_mm,{}", trials_csv(&[]));
     for (s, of) in summaries.iter().zip(entries) {
-        let rows = trials_csv(of);
-        let mut lines = rows.lines();
-        if trials.is_empty()
-            && let Some(header) = lines.next()
-        {
-            let _ = writeln!(trials, "finger_sigma_mm,{header}");
-        } else {
-            lines.next();
-        }
-        for line in lines {
+        for line in trials_csv(of).lines().skip(1) {
             let _ = writeln!(trials, "{},{line}", s.finger_sigma_mm);
         }
     }

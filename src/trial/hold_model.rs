@@ -25,26 +25,16 @@ use crate::world::World;
 pub struct SqueezePrediction {
     /// Whether the object is predicted to stay within tolerance under every disturbance.
     pub held: bool,
-    /// The largest predicted drift over the protocol, mm (infinite: nothing holds the
-    /// object in some direction).
-    #[serde(serialize_with = "finite_or_null")]
+    /// The largest predicted drift over the protocol, mm (infinite, `null` in JSON:
+    /// nothing holds the object in some direction).
     pub max_drift_mm: f64,
-    /// The largest predicted rotation, degrees.
-    #[serde(serialize_with = "finite_or_null")]
+    /// The largest predicted rotation, degrees (infinite as above).
     pub max_rotation_deg: f64,
     /// The disturbance with the largest drift relative to its tolerance (the first one
     /// past it when the prediction is a failure).
     pub worst: Disturbance,
     /// Fingertips touching with a positive normal force at the end of the squeeze.
     pub touching: usize,
-}
-
-fn finite_or_null<S: serde::Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
-    if x.is_finite() {
-        s.serialize_some(x)
-    } else {
-        s.serialize_none()
-    }
 }
 
 /// One disturbance of the protocol: what it is, its peak magnitude (N or N·m) and how a
@@ -151,10 +141,7 @@ pub fn predict_from_contacts(
     palm: &Pose2,
 ) -> SqueezePrediction {
     let t = &model.trial;
-    let touching = contacts
-        .iter()
-        .filter(|c| c.force_on_object_n.dot(&c.normal_into_object) > 0.0)
-        .count();
+    let touching = contacts.iter().filter(|c| c.presses()).count();
     let mut q = QuasiStatic::new(contacts, com, model.object.friction);
     let (mut max_drift_m, mut max_rot_rad) = (0.0f64, 0.0f64);
     let mut worst = (f64::NEG_INFINITY, Disturbance::Torque { sign: 1.0 });
@@ -168,15 +155,16 @@ pub fn predict_from_contacts(
         r.within(t.drift_tolerance_m, t.drift_tolerance_rad)
     };
     let protocol = protocol_wrenches(model, palm);
+    // The lift, then each disturbance up and down; the first step past tolerance ends it.
     let mut ok = note(q.load(Vector2::zeros(), 0.0), protocol[0].disturbance);
-    'protocol: for entry in &protocol {
-        let ramp = (1..=REPLAY_INCREMENTS).chain((0..REPLAY_INCREMENTS).rev());
-        for k in ramp {
+    let entries = if ok { &protocol[..] } else { &[] };
+    'protocol: for entry in entries {
+        for k in (1..=REPLAY_INCREMENTS).chain((0..REPLAY_INCREMENTS).rev()) {
             let (force, torque) = entry.wrench(entry.target * k as f64 / REPLAY_INCREMENTS as f64);
+            ok = note(q.load(force, torque), entry.disturbance);
             if !ok {
                 break 'protocol;
             }
-            ok = note(q.load(force, torque), entry.disturbance);
         }
     }
     SqueezePrediction {

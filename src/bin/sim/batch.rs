@@ -115,13 +115,7 @@ pub fn run_batch_cli(
                       label: &str,
                       entries: &[BatchEntry]|
      -> anyhow::Result<()> {
-        let groups: std::collections::HashMap<&str, &str> = models
-            .iter()
-            .filter_map(|m| Some((m.name.as_str(), m.group.as_deref()?)))
-            .collect();
-        let summary = grasplab::stats::summarise_by(entries, |scene| {
-            groups.get(scene).copied().unwrap_or(scene).to_string()
-        });
+        let summary = grasplab::stats::summarise_by(entries, group_of(models.iter().copied()));
         let seed = args.seed.unwrap_or(models[0].seed);
         let (json, csv) =
             grasplab::report::write_batch_results(&dir, models, seed, entries, &summary)
@@ -181,23 +175,8 @@ pub fn run_sweep(
     let entries = run_jobs_cli(args, sweep.len(), &job_at, &progress);
     progress.bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
-    let groups: std::collections::HashMap<&str, &str> = models
-        .iter()
-        .filter_map(|m| Some((m.name.as_str(), m.group.as_deref()?)))
-        .collect();
-    let group_of = |scene: &str| groups.get(scene).copied().unwrap_or(scene).to_string();
-    let summaries = grasplab::stats::sweep_summaries(&sweep, &entries, sigmas, group_of);
-    let by_sigma: Vec<Vec<BatchEntry>> = sigmas
-        .iter()
-        .map(|&sigma| {
-            sweep
-                .iter()
-                .zip(&entries)
-                .filter(|(j, _)| j.finger_sigma_mm == sigma)
-                .map(|(_, e)| e.clone())
-                .collect()
-        })
-        .collect();
+    let by_sigma = grasplab::stats::entries_by_sigma(&sweep, &entries, sigmas);
+    let summaries = grasplab::stats::sweep_summaries(sigmas, &by_sigma, group_of(models.iter()));
     let points = grasplab::stats::sweep_points(&summaries);
     for p in points.iter().filter(|p| p.group.is_none()) {
         writeln!(
@@ -256,6 +235,14 @@ pub fn run_sweep(
         wall
     )?;
     Ok(())
+}
+
+/// The group of each scene (its `group` key, else the scene alone), for the summaries.
+fn group_of<'a>(models: impl Iterator<Item = &'a Model>) -> impl Fn(&str) -> String + 'a {
+    let groups: std::collections::HashMap<&str, &str> = models
+        .filter_map(|m| Some((m.name.as_str(), m.group.as_deref()?)))
+        .collect();
+    move |scene| groups.get(scene).copied().unwrap_or(scene).to_string()
 }
 
 /// Where a run of several scenes writes the suite's files.
