@@ -1,6 +1,9 @@
 //! The hand's answer to the planner: can the fingers reach a grasp, approach it along the
 //! contact normals, and do so without their fingertips colliding?
 
+use std::cell::RefCell;
+use std::collections::HashMap;
+
 use nalgebra::{Point2, Vector2};
 
 use super::kinematics::{FingerChain, IkError, IkSolution};
@@ -46,6 +49,10 @@ pub struct HandFeasibility {
     fingertip_radius_m: f64,
     clearance_m: f64,
     overtravel_m: f64,
+    /// Whether finger i can approach a contact, by (finger, the contact's bits): the
+    /// planner asks about every contact once per triple it appears in, and the path check
+    /// (an IK solve every 0.5 mm, at several distal angles) is its costliest part.
+    reach: RefCell<HashMap<(usize, [u64; 4]), bool>>,
 }
 
 impl HandFeasibility {
@@ -67,7 +74,21 @@ impl HandFeasibility {
             fingertip_radius_m: m.fingertip_radius_m,
             clearance_m,
             overtravel_m,
+            reach: RefCell::new(HashMap::new()),
         }
+    }
+
+    /// Whether finger `i` can approach the contact at fingertip centre `tip` (world)
+    /// along inward normal `n`, answered once per distinct contact.
+    fn reachable(&self, i: usize, tip: Point2<f64>, n: Vector2<f64>) -> bool {
+        let key = (i, [tip.x, tip.y, n.x, n.y].map(f64::to_bits));
+        if let Some(&ok) = self.reach.borrow().get(&key) {
+            return ok;
+        }
+        let ok =
+            plan_approach(&self.chains[i], tip, n, self.clearance_m, self.overtravel_m).is_ok();
+        self.reach.borrow_mut().insert(key, ok);
+        ok
     }
 }
 
@@ -79,8 +100,9 @@ impl GraspFeasibility for HandFeasibility {
         for (i, c) in contacts.iter().enumerate() {
             let n = self.frame_in_world.transform_vector(c.inward_normal);
             let tip = self.frame_in_world.transform_point(c.fingertip_centre(r));
-            plan_approach(&self.chains[i], tip, n, self.clearance_m, self.overtravel_m)
-                .map_err(|_| RejectReason::Unreachable)?;
+            if !self.reachable(i, tip, n) {
+                return Err(RejectReason::Unreachable);
+            }
             starts[i] = tip - n * self.clearance_m;
             ends[i] = tip;
         }

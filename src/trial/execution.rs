@@ -392,6 +392,8 @@ impl<'m> Execution<'m> {
     /// The first approach: every finger advances along its inward normal from the
     /// preshape until it touches (contact force ≥ the scene's threshold).
     pub fn approach(&mut self, observer: &mut dyn TrialObserver) -> Result<(), Box<HoldReport>> {
+        // The first steps of the trial: from here on the observer may read the stage timers.
+        self.world.set_profiling(observer.wants_physics_profile());
         let t = &self.model.trial;
         let paths: [Option<FingerPath>; FINGER_COUNT] = std::array::from_fn(|i| {
             let c = self.targets[i];

@@ -44,6 +44,13 @@ pub trait TrialObserver {
         false
     }
 
+    /// Whether the trial should turn on rapier's stage timers for this observer (read them
+    /// in [`TrialObserver::on_step`] with [`World::add_step_profile`]). Off by default: a
+    /// profiled trial is slower than a measured one.
+    fn wants_physics_profile(&self) -> bool {
+        false
+    }
+
     /// The wall time of each stage of the trial, once at its end.
     fn on_stage_times(&mut self, _times: &StageTimes) {}
 

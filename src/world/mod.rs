@@ -18,6 +18,9 @@ use crate::hand::{FingerChain, JointAngles};
 use crate::model::{JointModel, MAX_JOINTS, Model};
 use crate::tactile::{PadContact, PadInputs};
 
+mod profile;
+pub use profile::PhysicsProfile;
+
 /// Collision group of the object.
 const OBJECT_GROUP: Group = Group::GROUP_1;
 /// Collision group of the fingertips.
@@ -96,7 +99,26 @@ pub struct World {
     /// The table's Coulomb friction on the object (a velocity motor to a fixed body),
     /// removed at the lift.
     table_friction: Option<ImpulseJointHandle>,
+    /// The finger joints' limits, given to rapier only while a joint is near one.
+    limit_guards: Vec<LimitGuard>,
 }
+
+/// A finger joint's limits, handed to rapier only while the joint is within reach of one:
+/// a limit row that cannot bind contributes an exactly zero impulse, so leaving it out
+/// changes no trajectory (checked bit for bit on the suite) and spares the solver a
+/// quarter of the finger joints' rows, every substep.
+#[derive(Debug, Clone, Copy)]
+struct LimitGuard {
+    finger: usize,
+    joint: usize,
+    handle: ImpulseJointHandle,
+    limits_rad: [f32; 2],
+    on: bool,
+}
+
+/// How close to a limit (beyond a few steps of the joint's present speed) its row is put
+/// in place: several steps of the fastest joint motion a trial makes.
+const LIMIT_GUARD_MARGIN_RAD: f64 = 0.2;
 
 pub(crate) fn v2(v: Vector2<f64>) -> Vector {
     Vector::new(v.x as f32, v.y as f32)
@@ -142,6 +164,9 @@ impl World {
         // did not report its impulses back per point (a fingertip on the junction of two
         // pieces read 0 N while pushing), and tactile sensing needs per-point contacts.
         ip.contact_clustering = false;
+        // rapier's stage timers run only when asked (`set_profiling`): with its `profiler`
+        // feature they read the clock ~30 times a step.
+        physics.physics_pipeline.counters.disable();
 
         // Object: one collider, convex or a compound of convex pieces. The pieces are the
         // polygon's collider decomposition (computed once per asset and cached): already
@@ -207,6 +232,7 @@ impl World {
         let motor = hand.motor;
         let mut chains = Vec::with_capacity(FINGER_COUNT);
         let mut fingers = Vec::with_capacity(FINGER_COUNT);
+        let mut limit_guards = Vec::new();
         for (fi, finger) in hand.fingers.iter().enumerate() {
             let chain = FingerChain::new(finger, &pp, hand.max_approach_deviation_rad);
             let q = &initial[fi];
@@ -252,9 +278,15 @@ impl World {
                 } else {
                     Pose::new(Vector::new(finger.links[k - 1].length_m as f32, 0.0), 0.0)
                 };
-                let mut joint: GenericJoint = RevoluteJointBuilder::new()
-                    .local_anchor2(Vector::ZERO)
-                    .limits([link.limits_rad[0] as f32, link.limits_rad[1] as f32])
+                let limits_rad = [link.limits_rad[0] as f32, link.limits_rad[1] as f32];
+                let builder = RevoluteJointBuilder::new().local_anchor2(Vector::ZERO);
+                // Impulse joints get their limits from the guard (`guard_limits`);
+                // a multibody joint keeps them (its limits are part of its coordinates).
+                let builder = match hand.joint_model {
+                    JointModel::Impulse => builder,
+                    JointModel::Multibody => builder.limits(limits_rad),
+                };
+                let mut joint: GenericJoint = builder
                     .motor_model(MotorModel::ForceBased)
                     .motor_position(
                         q[k] as f32,
@@ -268,7 +300,15 @@ impl World {
                 joint.set_local_frame1(frame1);
                 let jr = match hand.joint_model {
                     JointModel::Impulse => {
-                        JointRef::Impulse(physics.impulse_joints.insert(parent, h, joint, true))
+                        let handle = physics.impulse_joints.insert(parent, h, joint, true);
+                        limit_guards.push(LimitGuard {
+                            finger: fi,
+                            joint: k,
+                            handle,
+                            limits_rad,
+                            on: false,
+                        });
+                        JointRef::Impulse(handle)
                     }
                     JointModel::Multibody => JointRef::Multibody(
                         physics
@@ -323,7 +363,7 @@ impl World {
                 .impulse_joints
                 .insert(ground, object_body, joint, true)
         });
-        Ok(Self {
+        let mut world = Self {
             physics,
             object_body,
             object_collider,
@@ -336,14 +376,70 @@ impl World {
             motor_stiffness: motor.stiffness_nm_per_rad as f32,
             motor_damping: motor.damping_nms_per_rad as f32,
             table_friction,
-        })
+            limit_guards,
+        };
+        world.guard_limits();
+        Ok(world)
+    }
+
+    /// Puts each finger joint's limit rows in place while the joint is near a limit, and
+    /// takes them out once it is clear of both.
+    fn guard_limits(&mut self) {
+        let dt = self.dt_s();
+        for g in &mut self.limit_guards {
+            let fb = &self.fingers[g.finger];
+            let child = &self.physics.bodies[fb.links[g.joint]];
+            // The relative rotation's angle is already wrapped: one atan2, no fmod.
+            let (q, parent_w) = if g.joint == 0 {
+                let base = Rotation::new(self.chains[g.finger].base_angle_rad as f32);
+                ((base.inverse() * *child.rotation()).angle(), 0.0)
+            } else {
+                let p = &self.physics.bodies[fb.links[g.joint - 1]];
+                (
+                    (p.rotation().inverse() * *child.rotation()).angle(),
+                    p.angvel(),
+                )
+            };
+            let q = f64::from(q);
+            let w = f64::from(child.angvel() - parent_w).abs();
+            let margin = LIMIT_GUARD_MARGIN_RAD + 4.0 * w * dt;
+            let [lo, hi] = g.limits_rad.map(f64::from);
+            let near = q < lo + margin || q > hi - margin;
+            if near != g.on
+                && let Some(j) = self.physics.impulse_joints.get_mut(g.handle, true)
+            {
+                if near {
+                    j.data.set_limits(JointAxis::AngX, g.limits_rad);
+                } else {
+                    j.data.limit_axes.remove(JointAxesMask::ANG_X);
+                }
+                g.on = near;
+            }
+        }
     }
 
     /// Advances the simulation by one time step.
     pub fn step(&mut self) {
+        self.guard_limits();
         self.physics.step();
         self.steps += 1;
         self.time_s += self.physics.integration_parameters.dt as f64;
+    }
+
+    /// Turns rapier's stage timers on or off (they time only when rapier is built with its
+    /// `profiler` feature); read them after each step with [`World::add_step_profile`].
+    pub fn set_profiling(&mut self, on: bool) {
+        let c = &mut self.physics.physics_pipeline.counters;
+        if on { c.enable() } else { c.disable() }
+    }
+
+    /// Adds the last step's stage times to `profile` (nothing is timed unless profiling is
+    /// on).
+    pub fn add_step_profile(&self, profile: &mut PhysicsProfile) {
+        let c = &self.physics.physics_pipeline.counters;
+        if c.enabled() {
+            profile.add_step(c);
+        }
     }
 
     /// Time step in seconds.
