@@ -5,12 +5,14 @@
 //! Prints, as medians over interleaved rounds (so machine load hits every row alike):
 //! - default scene, closed loop, one thread: trials/s, simulated s per wall s, steps/s;
 //! - the suite (`scenes/*.toml`, each scene's own loop), one thread: the same;
-//! - rapier's stage shares of a profiled pass (its `profiler` feature is on for benches;
-//!   the measured rounds run with the timers off);
+//! - rapier's stage shares of a profiled pass, with `--features rapier-profiler` (its timers
+//!   read the clock on every step even while disabled, so throughput rows are compared
+//!   between builds without the feature);
 //! - the peer `../shared/peers/mujoco_planar_grasp.py` (or `$GRASPLAB_PEERS/...`) when
 //!   `python3` can import `mujoco`: its simulated s per wall s and our ratio to it.
 //!
-//! `cargo bench --bench throughput`; `-- --test` runs one short round.
+//! `cargo bench --bench throughput [--features rapier-profiler]`; `-- --test` runs one
+//! short round.
 // criterion_group! generates a public function without a doc comment.
 #![allow(missing_docs)]
 
@@ -225,7 +227,8 @@ fn bench_throughput(c: &mut Criterion) {
         );
     } else {
         println!(
-            "throughput: rapier's stage timers are off (built without its `profiler` feature)"
+            "throughput: rapier's stage shares: run with `--features rapier-profiler` (off by \
+             default: its timers read the clock on every step even when disabled)"
         );
     }
 }

@@ -1,8 +1,9 @@
 //! Where a physics step's time goes, from rapier's own stage counters.
 //!
-//! rapier times its stages only when built with its `profiler` feature (the benches and
-//! tests enable it as a dev-dependency; the `sim` binary does not, so it pays nothing).
-//! Even then a [`World`](super::World) keeps the counters off unless asked
+//! rapier times its stages only when built with its `profiler` feature (grasplab's
+//! `rapier-profiler` feature; off by default, because its timers read the clock every
+//! step even while disabled). Even then a [`World`](super::World) keeps the counters off
+//! unless asked
 //! ([`World::set_profiling`](super::World::set_profiling)), so that a measured trial and
 //! a profiled one are different runs and the profile's own cost never hides in a
 //! throughput figure.
