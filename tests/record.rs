@@ -28,6 +28,11 @@ struct Contents {
     rows: HashMap<String, usize>,
     sim_time_ns: (i64, i64),
     step: (i64, i64),
+    /// Blueprint: views and containers (entity paths `view/<id>`, `container/<id>`), and
+    /// whether an activation command made it active and the default.
+    views: usize,
+    containers: usize,
+    blueprint_activated: bool,
 }
 
 fn read_back(path: &Path) -> Contents {
@@ -36,9 +41,15 @@ fn read_back(path: &Path) -> Contents {
     let mut rows = HashMap::new();
     let mut sim_time_ns = (i64::MAX, i64::MIN);
     let mut step = (i64::MAX, i64::MIN);
+    let mut blueprint_activated = false;
     for msg in decoder {
-        let LogMsg::ArrowMsg(_, arrow) = msg.expect("message decodes") else {
-            continue;
+        let arrow = match msg.expect("message decodes") {
+            LogMsg::ArrowMsg(_, arrow) => arrow,
+            LogMsg::BlueprintActivationCommand(cmd) => {
+                blueprint_activated |= cmd.make_active && cmd.make_default;
+                continue;
+            }
+            LogMsg::SetStoreInfo(_) => continue,
         };
         let chunk = Chunk::from_arrow_msg(&arrow).expect("chunk decodes");
         *rows
@@ -61,10 +72,19 @@ fn read_back(path: &Path) -> Contents {
             span.1 = span.1.max(r.max().as_i64());
         }
     }
+    let count = |prefix: &str| {
+        rows.keys()
+            .filter(|p| p.strip_prefix(prefix).is_some_and(|id| !id.contains('/')))
+            .count()
+    };
+    let (views, containers) = (count("view/"), count("container/"));
     Contents {
         rows,
         sim_time_ns,
         step,
+        views,
+        containers,
+        blueprint_activated,
     }
 }
 
@@ -77,6 +97,15 @@ fn default_scene_recording_has_every_stage_and_spans_the_trial() {
         record_trial_to_file(&model, &RunConfig::of(&model), &path, options).expect("recording");
     let contents = read_back(&path);
     std::fs::remove_file(&path).ok();
+
+    // The layout it opens on: world, plots, camera, three pads, three matcher and three
+    // coding tabs, the summary; root, two columns, the pads' row and the tabs.
+    assert_eq!(contents.views, 13, "views in the blueprint");
+    assert_eq!(contents.containers, 5, "containers in the blueprint");
+    assert!(
+        contents.blueprint_activated,
+        "the blueprint is made active and the default"
+    );
 
     let hold = &result.hold;
     assert_eq!(stats.steps_seen, hold.steps, "the recorder saw every step");

@@ -47,6 +47,7 @@
 //! camera, vision and planner at t = 0), `matching` (matches and coding), `summary` (the
 //! result).
 
+mod blueprint;
 mod matching;
 mod stages;
 mod steps;
@@ -226,6 +227,7 @@ impl RerunRecorder {
             last_step: 0,
         };
         r.log_styles()?;
+        blueprint::trial_blueprint().send(&r.rec, blueprint::activation())?;
         Ok(r)
     }
 
