@@ -1,5 +1,9 @@
 //! Result files and human-readable summaries.
 //!
+//! The machine-checkable schemas are in the repository's `schemas/`
+//! (`results.schema.json`, `grasp_map.schema.json`, `trials_csv.md`), validated against
+//! what the CLI writes by `tests/schemas.rs`; the sketch below is for reading.
+//!
 //! `results.json` schema (version 4: the hold report carries the prediction made at the
 //! squeeze, the summaries its confusion matrix; version 3 put the planned grasp's Table 1
 //! row in as data):
