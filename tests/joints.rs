@@ -174,3 +174,53 @@ fn the_table_holds_pushes_below_its_friction_and_yields_above() {
         above * 1e3
     );
 }
+
+/// The joint limits hold although rapier gets their rows only near a limit
+/// (`World::guard_limits`): a servo commanded 1 rad past the proximal joint's limit ends
+/// at a limit instead of at its target (rapier's servo takes the wrapped, shorter way
+/// round, so it may meet the other limit; its limits are soft by a few degrees, the same
+/// with the rows always in place), and the joint comes back when commanded.
+#[test]
+fn a_joint_driven_past_its_limit_stops_at_it_and_comes_back() {
+    let mut model = common::scene_with("box", 0.1, BOX_FC, "");
+    model.object.pose.translation = Vector2::new(1.0, 1.0);
+    let q = common::preshape(&model);
+    let mut world = World::build(&model, &model.object.pose, &q).unwrap();
+    let [lo, hi] = model.hand.model.fingers[0].links[0].limits_rad;
+    let mut target = q[0];
+    target[0] = hi + 1.0;
+    world.set_joint_targets(0, &target);
+    let (mut low, mut high) = (f64::MAX, f64::MIN);
+    for _ in 0..1500 {
+        world.step();
+        let a = world.joint_angles(0)[0];
+        low = low.min(a);
+        high = high.max(a);
+    }
+    let at = world.joint_angles(0)[0];
+    let slack = 0.15; // rad: the soft limit's give under the servo's full torque
+    assert!(
+        (at - lo).abs() < slack || (at - hi).abs() < slack,
+        "the joint ended at {:.1}°, at neither limit ({:.0}°, {:.0}°)",
+        at.to_degrees(),
+        lo.to_degrees(),
+        hi.to_degrees()
+    );
+    assert!(
+        low > lo - slack && high < hi + slack,
+        "the joint left its range: {:.1}°..{:.1}°",
+        low.to_degrees(),
+        high.to_degrees()
+    );
+    world.set_joint_targets(0, &q[0]);
+    for _ in 0..1500 {
+        world.step();
+    }
+    let back = world.joint_angles(0)[0];
+    assert!(
+        (back - q[0][0]).abs() < 0.01,
+        "the joint did not come back: {:.2}° for {:.2}°",
+        back.to_degrees(),
+        q[0][0].to_degrees()
+    );
+}
