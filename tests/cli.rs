@@ -161,6 +161,12 @@ fn a_comparison_batch_writes_both_loops_a_recording_per_trial_and_a_sweep_plot()
     assert_eq!(csv.lines().count(), 5, "{csv}");
     let png = image::open(sweep_dir.join("sweep.png")).unwrap();
     assert_eq!((png.width(), png.height()), (800, 520));
+    // The causes stacked per σ and loop, and the confusion table: one row per σ and loop
+    // under its header (2 σ x 2 loops).
+    let causes = image::open(sweep_dir.join("sweep_causes.png")).unwrap();
+    assert_eq!(causes.height(), 520);
+    let table = image::open(sweep_dir.join("sweep_confusion.png")).unwrap();
+    assert_eq!(table.height(), 64 + 26 * 5 + 40);
     // Every trial of the sweep, σ first: 2 σ x 2 loops x 2 seeds.
     let trials = std::fs::read_to_string(sweep_dir.join("sweep_trials.csv")).unwrap();
     assert_eq!(trials.lines().count(), 9, "{trials}");

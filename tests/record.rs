@@ -333,10 +333,10 @@ fn planned_scene_records_into_memory() {
     }
     assert!(rows.contains_key("planner/grasps/g0/cones"), "{rows:?}");
     assert!(!rows.contains_key("planner/executed/contacts"));
-    // One row per logged step plus the result's final row.
+    // One row per logged step, the result's final row and the static line style.
     assert_eq!(
         rows.get("trial/contact_force_n/f1").copied(),
-        Some(stats.steps_logged as usize + 1)
+        Some(stats.steps_logged as usize + 2)
     );
     assert!(stats.steps_logged >= result.hold.steps / 10);
 }

@@ -29,7 +29,7 @@
 //! the nominal pose, so a calibrated-looking frame carries an unknown offset.
 
 use nalgebra::{Point2, Vector2};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// A camera parameter that failed validation: which field and why.
@@ -50,7 +50,7 @@ fn invalid(field: &'static str, reason: impl Into<String>) -> CameraModelError {
 }
 
 /// Nominal camera pose: the world point at the centre of the view and the yaw.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CameraPose {
     /// World point (metres) seen at the centre of the frame.
@@ -70,7 +70,7 @@ impl Default for CameraPose {
 }
 
 /// A pose offset of the real camera that the planner does not know about.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CalibrationError {
     /// Offset of the true view centre along world `x`, millimetres.
@@ -85,7 +85,7 @@ pub struct CalibrationError {
 ///
 /// Order: lighting gradient, blur (optics), Gaussian noise (electronics),
 /// quantisation to 8 bits, then salt-and-pepper (dead / hot pixels).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorEffects {
     /// Standard deviation of additive Gaussian noise, grey levels.
@@ -106,7 +106,7 @@ pub struct SensorEffects {
 /// The defaults put the fingers *darker* than the table and the object
 /// brighter, so Otsu's threshold between table and object never lets the
 /// fingers merge with the object.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Intensities {
     /// The table.
@@ -128,7 +128,7 @@ impl Default for Intensities {
 }
 
 /// The camera: static model parameters, deserialised from the scene.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CameraModel {
     /// Frame width in pixels (default 176, QCIF).
@@ -186,6 +186,10 @@ fn in_range(
     hi: f64,
     unit: &str,
 ) -> Result<(), CameraModelError> {
+    crate::model::note_range(
+        || format!("camera.{field}"),
+        || format!("[{lo}, {hi}]{unit}"),
+    );
     finite(field, v)?;
     if v < lo || v > hi {
         return Err(invalid(
@@ -200,6 +204,15 @@ impl CameraModel {
     /// Checks every field; the error names the first bad field and why.
     pub fn validate(&self) -> Result<(), CameraModelError> {
         for (field, v) in [("width_px", self.width_px), ("height_px", self.height_px)] {
+            crate::model::note_range(
+                || format!("camera.{field}"),
+                || {
+                    format!(
+                        "integer in [{MIN_FRAME_SIDE_PX}, {MAX_FRAME_SIDE_PX}] px, at most \
+                         {MAX_FRAME_PIXELS} px in all"
+                    )
+                },
+            );
             if !(MIN_FRAME_SIDE_PX..=MAX_FRAME_SIDE_PX).contains(&v) {
                 return Err(invalid(
                     field,
@@ -217,6 +230,10 @@ impl CameraModel {
                 ),
             ));
         }
+        crate::model::note_range(
+            || "camera.pixel_pitch_mm".into(),
+            || "[0.001, 100] mm".into(),
+        );
         finite("pixel_pitch_mm", self.pixel_pitch_mm)?;
         if !(self.pixel_pitch_mm >= 1e-3 && self.pixel_pitch_mm <= 100.0) {
             return Err(invalid(
@@ -276,6 +293,17 @@ impl CameraModel {
             " deg",
         )?;
         let i = &self.intensities;
+        for field in ["background", "object", "fingers"] {
+            crate::model::note_range(
+                || format!("camera.intensities.{field}"),
+                || {
+                    format!(
+                        "integer in [0, 255] grey levels; object and background differ by \
+                         at least {MIN_OBJECT_CONTRAST_GREY}"
+                    )
+                },
+            );
+        }
         if i.object.abs_diff(i.background) < MIN_OBJECT_CONTRAST_GREY {
             return Err(invalid(
                 "intensities.object",

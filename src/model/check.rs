@@ -5,9 +5,73 @@
 //! not only "finite" or "positive": a 1e300 kg object or a 1e9 s hold parsed, ran, and
 //! reported an outcome that meant nothing (or never finished).
 
-use std::path::Path;
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
 
 use super::ModelError;
+
+/// One accepted range as the loader checks it: recorded while [`recording`] runs, so the
+/// scene reference (`sim --print-scene`) states exactly what validation enforces.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct AcceptedRange {
+    /// The file the key was read from (`None`: a section of the scene file validated
+    /// outside [`Check`], e.g. `[camera]`).
+    pub file: Option<PathBuf>,
+    /// Dotted key, element suffixes (`[0]`) removed.
+    pub key: String,
+    /// The accepted values in words, e.g. `[1e-05, 0.02] s`.
+    pub accepted: String,
+}
+
+thread_local! {
+    static RECORDED: RefCell<Option<Vec<AcceptedRange>>> = const { RefCell::new(None) };
+}
+
+/// Runs `f` (a load) and returns what it produced together with every range checked
+/// during it, in the order checked.
+pub(crate) fn recording<T>(f: impl FnOnce() -> T) -> (T, Vec<AcceptedRange>) {
+    let outer = RECORDED.with(|r| r.borrow_mut().replace(Vec::new()));
+    let out = f();
+    let got = RECORDED.with(|r| std::mem::replace(&mut *r.borrow_mut(), outer));
+    (out, got.unwrap_or_default())
+}
+
+/// Records that `key` (dotted, from the scene's root) accepts `accepted`, when a
+/// [`recording`] runs; otherwise does nothing (the closures are not called).
+pub(crate) fn note(
+    file: Option<&Path>,
+    key: impl FnOnce() -> String,
+    accepted: impl FnOnce() -> String,
+) {
+    RECORDED.with(|r| {
+        if let Some(v) = r.borrow_mut().as_mut() {
+            let key = strip_index(&key());
+            let file = file.map(Path::to_path_buf);
+            if !v.iter().any(|a| a.key == key && a.file == file) {
+                v.push(AcceptedRange {
+                    file,
+                    key,
+                    accepted: accepted(),
+                });
+            }
+        }
+    });
+}
+
+/// `a.b[2].c[0]` → `a.b.c`: one entry per key, whatever element was checked.
+fn strip_index(key: &str) -> String {
+    let mut out = String::with_capacity(key.len());
+    let mut depth = 0;
+    for ch in key.chars() {
+        match ch {
+            '[' => depth += 1,
+            ']' => depth -= 1,
+            _ if depth == 0 => out.push(ch),
+            _ => {}
+        }
+    }
+    out
+}
 
 /// Validation context: the file being validated and a key prefix.
 pub(crate) struct Check<'a> {
@@ -63,17 +127,21 @@ impl<'a> Check<'a> {
         hi: f64,
         unit: &str,
     ) -> Result<f64, ModelError> {
+        let range = || {
+            format!(
+                "{}{}, {}]{}",
+                if lo_open { "(" } else { "[" },
+                num(lo),
+                num(hi),
+                unit_suffix(unit)
+            )
+        };
+        note(Some(self.path), || self.key(name), range);
         let ok = v.is_finite() && (if lo_open { v > lo } else { v >= lo }) && v <= hi;
         if ok {
             return Ok(v);
         }
-        let range = format!(
-            "{}{}, {}]{}",
-            if lo_open { "(" } else { "[" },
-            num(lo),
-            num(hi),
-            unit_suffix(unit)
-        );
+        let range = range();
         let reason = if v.is_finite() {
             format!("must lie in {range}, got {}", num(v))
         } else {
@@ -115,6 +183,11 @@ impl<'a> Check<'a> {
         hi: f64,
         unit: &str,
     ) -> Result<[f64; 2], ModelError> {
+        note(
+            Some(self.path),
+            || self.key(name),
+            || format!("each in [{}, {}]{}", num(lo), num(hi), unit_suffix(unit)),
+        );
         for (i, &x) in v.iter().enumerate() {
             self.range(&format!("{name}[{i}]"), x, lo, hi, unit)?;
         }
@@ -123,6 +196,11 @@ impl<'a> Check<'a> {
 
     /// An integer count in [lo, hi].
     pub fn count(&self, name: &str, v: usize, lo: usize, hi: usize) -> Result<usize, ModelError> {
+        note(
+            Some(self.path),
+            || self.key(name),
+            || format!("integer in [{lo}, {hi}]"),
+        );
         if (lo..=hi).contains(&v) {
             Ok(v)
         } else {

@@ -73,7 +73,7 @@ struct HandSection {
     palm_angle_deg: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 struct TrialSection {
     dt_s: f64,
@@ -105,7 +105,7 @@ impl Default for TrialSection {
     }
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 struct ApproachSection {
     clearance_mm: f64,
@@ -125,7 +125,7 @@ impl Default for ApproachSection {
     }
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 struct SqueezeSection {
     force_n: f64,
@@ -143,7 +143,7 @@ impl Default for SqueezeSection {
     }
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 struct SupportSection {
     linear_damping_per_s: f64,
@@ -163,7 +163,7 @@ impl Default for SupportSection {
     }
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 struct DisturbanceSection {
     force_n: f64,
@@ -187,7 +187,7 @@ impl Default for DisturbanceSection {
     }
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 struct ToleranceSection {
     drift_mm: f64,
@@ -374,6 +374,15 @@ impl Model {
 
     /// Parses scene text; `path` names it in errors and anchors relative asset paths.
     pub fn parse(path: &Path, text: &str) -> Result<Self, ModelError> {
+        Self::parse_with(path, text, Assets::Files)
+    }
+
+    /// [`Model::parse`] with the assets read from `assets`.
+    pub(super) fn parse_with(
+        path: &Path,
+        text: &str,
+        assets: Assets<'_>,
+    ) -> Result<Self, ModelError> {
         let f: SceneFile = error::parse_toml(path, text)?;
         let dir = path.parent().unwrap_or(Path::new("."));
 
@@ -398,8 +407,11 @@ impl Model {
                 stem
             }
         };
-        let asset = ObjectAsset::load(&dir.join(&f.object.asset))
-            .map_err(|e| e.read_as_asset("object", path, "object.asset"))?;
+        let asset = match assets.text(&f.object.asset) {
+            Some(t) => ObjectAsset::parse(&dir.join(&f.object.asset), t),
+            None => ObjectAsset::load(&dir.join(&f.object.asset)),
+        }
+        .map_err(|e| e.read_as_asset("object", path, "object.asset"))?;
         let oc = Check::new(path, "object");
         let pos = oc.pair(
             "position_mm",
@@ -448,8 +460,11 @@ impl Model {
         };
 
         let hc = Check::new(path, "hand");
-        let hand_model = HandModel::load(&dir.join(&f.hand.asset))
-            .map_err(|e| e.read_as_asset("hand", path, "hand.asset"))?;
+        let hand_model = match assets.text(&f.hand.asset) {
+            Some(t) => HandModel::parse(&dir.join(&f.hand.asset), t),
+            None => HandModel::load(&dir.join(&f.hand.asset)),
+        }
+        .map_err(|e| e.read_as_asset("hand", path, "hand.asset"))?;
         let palm = hc.pair(
             "palm_position_mm",
             f.hand.palm_position_mm,
@@ -484,6 +499,14 @@ impl Model {
         };
         let (mut planner, alpha_given) = match f.planner {
             Some(tbl) => {
+                if tbl.contains_key("fingertip_radius_m") {
+                    return Err(ModelError::invalid(
+                        path,
+                        "planner.fingertip_radius_m",
+                        "is not a scene key: the planner takes the fingertip radius from the \
+                         hand asset (`fingertip_radius_mm`)",
+                    ));
+                }
                 let given = tbl.contains_key("friction_half_angle_deg");
                 let p: crate::planner::PlannerParams =
                     tbl.try_into().map_err(|e: toml::de::Error| {
@@ -559,6 +582,51 @@ impl Model {
             closed_loop,
         })
     }
+}
+
+/// Where [`Model::parse_with`] reads a scene's assets.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Assets<'a> {
+    /// From the files the scene names (relative to the scene file).
+    Files,
+    /// Asset texts given as (path as written in the scene, text); anything else from files.
+    Given(&'a [(&'a str, &'a str)]),
+}
+
+impl Assets<'_> {
+    fn text(&self, written: &str) -> Option<&str> {
+        match self {
+            Assets::Files => None,
+            Assets::Given(list) => list.iter().find(|(p, _)| *p == written).map(|(_, t)| *t),
+        }
+    }
+}
+
+/// The optional scene sections at their defaults, as TOML tables in the order a scene
+/// writes them (`[trial]`, `[planner]`, `[camera]`, `[vision]`, `[errors]`,
+/// `[closed_loop]`). The planner's keys that the scene fills in (`fingertip_radius_m`,
+/// and `friction_half_angle_deg` from the object's friction) are left out.
+pub(super) fn default_sections() -> Vec<(&'static str, toml::Table)> {
+    fn table<T: serde::Serialize>(v: &T) -> toml::Table {
+        toml::Table::try_from(v).expect("a section's defaults serialise to a TOML table")
+    }
+    let mut planner = table(&crate::planner::PlannerParams::default());
+    planner.remove("fingertip_radius_m");
+    planner.remove("friction_half_angle_deg");
+    vec![
+        ("trial", table(&TrialSection::default())),
+        ("planner", planner),
+        ("camera", table(&crate::camera::CameraModel::default())),
+        ("vision", table(&crate::vision::VisionParams::default())),
+        (
+            "errors",
+            table(&super::uncertainty::ErrorsSection::default()),
+        ),
+        (
+            "closed_loop",
+            table(&super::uncertainty::ClosedLoopSection::default()),
+        ),
+    ]
 }
 
 fn validate_trial(path: &Path, t: &TrialSection) -> Result<TrialParams, ModelError> {

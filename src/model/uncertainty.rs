@@ -79,7 +79,7 @@ impl Default for ClosedLoopParams {
 }
 
 /// `[errors]` as written (mm, degrees).
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub(super) struct ErrorsSection {
     finger_sigma_mm: f64,
@@ -90,7 +90,7 @@ pub(super) struct ErrorsSection {
 }
 
 /// `[closed_loop]` as written (mm).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub(super) struct ClosedLoopSection {
     enabled: bool,
@@ -144,25 +144,14 @@ pub(super) fn validate_closed_loop(
     tactile: &crate::tactile::TactileModel,
 ) -> Result<ClosedLoopParams, ModelError> {
     let c = Check::new(path, "closed_loop");
-    if s.max_iterations > 20 {
-        return Err(c.err(
-            "max_iterations",
-            format!("must lie in [0, 20], got {}", s.max_iterations),
-        ));
-    }
-    if s.max_remeasures > 10 {
-        return Err(c.err(
-            "max_remeasures",
-            format!("must lie in [0, 10], got {}", s.max_remeasures),
-        ));
-    }
-    let max_p = crate::matcher::MAX_SEARCH_RANGE_PX;
-    if s.search_range_px == 0 || s.search_range_px > max_p {
-        return Err(c.err(
-            "search_range_px",
-            format!("must lie in [1, {max_p}], got {}", s.search_range_px),
-        ));
-    }
+    c.count("max_iterations", s.max_iterations, 0, 20)?;
+    c.count("max_remeasures", s.max_remeasures, 0, 10)?;
+    c.count(
+        "search_range_px",
+        s.search_range_px,
+        1,
+        crate::matcher::MAX_SEARCH_RANGE_PX,
+    )?;
     let square = tactile.rows == tactile.cols
         && (tactile.pitch_u_m() - tactile.pitch_v_m()).abs() <= 1e-9 * tactile.pitch_u_m();
     if s.enabled && !square {
@@ -178,18 +167,8 @@ pub(super) fn validate_closed_loop(
             ),
         ));
     }
-    if s.probe_attempts > 10 {
-        return Err(c.err(
-            "probe_attempts",
-            format!("must lie in [0, 10], got {}", s.probe_attempts),
-        ));
-    }
-    if !(1..=100).contains(&s.coding_quality) {
-        return Err(c.err(
-            "coding_quality",
-            format!("must lie in [1, 100], got {}", s.coding_quality),
-        ));
-    }
+    c.count("probe_attempts", s.probe_attempts, 0, 10)?;
+    c.count("coding_quality", usize::from(s.coding_quality), 1, 100)?;
     Ok(ClosedLoopParams {
         enabled: s.enabled,
         margin_m: c.range("margin_mm", s.margin_mm, 0.0, 50.0, "mm")? * 1e-3,

@@ -111,6 +111,10 @@ impl Bound {
     }
 
     fn validate(&self, field: &'static str) -> Result<(), PlannerParamsError> {
+        crate::model::note_range(
+            || format!("planner.{field}"),
+            || "finite ends, min ≤ max; either may be absent (unbounded)".into(),
+        );
         for v in [self.min, self.max].into_iter().flatten() {
             if !v.is_finite() {
                 return Err(PlannerParamsError::OutOfRange {
@@ -227,6 +231,7 @@ fn check_real(
     ok: bool,
     expected: &'static str,
 ) -> Result<(), PlannerParamsError> {
+    crate::model::note_range(|| format!("planner.{field}"), || expected.to_string());
     if value.is_finite() && ok {
         Ok(())
     } else {
@@ -273,6 +278,13 @@ impl PlannerParams {
             a > 0.0 && a <= 80.0,
             "degrees in (0, 80]",
         )?;
+        crate::model::note_range(
+            || "planner.contact_sampling".into(),
+            || {
+                "\"midpoint\" or { points = { per_region = K } } with K an integer in [1, 64]"
+                    .into()
+            },
+        );
         let k = self.contact_sampling.per_region();
         if !(1..=64).contains(&k) {
             return Err(PlannerParamsError::BadCount {
@@ -315,6 +327,10 @@ impl PlannerParams {
             "a non-negative weight",
         )?;
         let rb = &self.robust;
+        crate::model::note_range(
+            || "planner.robust.samples".into(),
+            || "integer in [0, 100000]".into(),
+        );
         if rb.samples > 100_000 {
             return Err(PlannerParamsError::BadCount {
                 field: "robust.samples",
@@ -329,6 +345,10 @@ impl PlannerParams {
                 expected: "at least 1",
             });
         }
+        crate::model::note_range(
+            || "planner.robust.sigma_m".into(),
+            || "a length in [0, 0.05] m".into(),
+        );
         if let Some(s) = rb.sigma_m {
             check_real(
                 "robust.sigma_m",

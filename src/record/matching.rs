@@ -12,9 +12,16 @@ impl RerunRecorder {
         let rec = &self.rec;
         let f = FINGER_PATHS[m.finger.min(FINGER_COUNT - 1)];
         let (n, w) = (m.block_px as u32, m.window_px as u32);
+        // One 2-D space per finger's tab: the window at the origin, the reference and the
+        // cost surface to its right, apart (images at one origin hide each other).
+        let gap = 4.0;
+        let right = w as f32 + gap;
         rec.log(
             format!("matcher/{f}/reference"),
-            &rerun::Image::from_l8(m.reference.to_vec(), [n, n]),
+            &[
+                &rerun::Image::from_l8(m.reference.to_vec(), [n, n]) as &dyn rerun::AsComponents,
+                &rerun::Transform3D::from_translation([right, 0.0, 0.0]),
+            ],
         )?;
         rec.log(
             format!("matcher/{f}/window"),
@@ -50,7 +57,10 @@ impl RerunRecorder {
                 .collect();
             rec.log(
                 format!("matcher/{f}/cost"),
-                &rerun::Image::from_l8(px, [side, side]),
+                &[
+                    &rerun::Image::from_l8(px, [side, side]) as &dyn rerun::AsComponents,
+                    &rerun::Transform3D::from_translation([right, n as f32 + gap, 0.0]),
+                ],
             )?;
         }
         rec.log(
@@ -70,14 +80,23 @@ impl RerunRecorder {
             format!("coding/{f}/error"),
             &rerun::Image::from_l8(offset(m.error), [n, n]),
         )?;
+        // G_e, its coefficients and the reconstruction side by side.
+        let blocks = n.div_ceil(8);
+        let side = blocks * 8;
         rec.log(
             format!("coding/{f}/reconstruction"),
-            &rerun::Image::from_l8(offset(m.reconstruction), [n, n]),
+            &[
+                &rerun::Image::from_l8(offset(m.reconstruction), [n, n])
+                    as &dyn rerun::AsComponents,
+                &rerun::Transform3D::from_translation([
+                    n as f32 + side as f32 + 2.0 * gap,
+                    0.0,
+                    0.0,
+                ]),
+            ],
         )?;
         // The quantized coefficients of each 8x8 block, laid out as the blocks are (zig-zag
         // order undone), |c| scaled so the largest is white.
-        let blocks = n.div_ceil(8);
-        let side = blocks * 8;
         let zigzag = crate::coding::ZIGZAG;
         let peak = m
             .dct_coefficients
@@ -98,7 +117,10 @@ impl RerunRecorder {
         }
         rec.log(
             format!("coding/{f}/dct"),
-            &rerun::Image::from_l8(px, [side, side]),
+            &[
+                &rerun::Image::from_l8(px, [side, side]) as &dyn rerun::AsComponents,
+                &rerun::Transform3D::from_translation([n as f32 + gap, 0.0, 0.0]),
+            ],
         )?;
         rec.log(
             format!("coding/{f}/bits"),

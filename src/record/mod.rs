@@ -307,6 +307,28 @@ impl RerunRecorder {
                     .with_colors([color(c)]),
             )?;
         }
+        // The force plot's lines in the fingers' colours (the viewer's own palette gave two
+        // fingers the same green).
+        for (name, c) in FINGER_PATHS.iter().zip(FINGER_COLORS) {
+            rec.log_static(
+                format!("trial/contact_force_n/{name}"),
+                &rerun::SeriesLines::new()
+                    .with_colors([color(c)])
+                    .with_names([format!("{name} force [N]")]),
+            )?;
+        }
+        for (path, c, label) in [
+            ("trial/drift_mm", [120, 80, 160], "drift [mm]"),
+            ("trial/drift_deg", [200, 140, 40], "drift [deg]"),
+            ("trial/phase", [110, 110, 110], "phase"),
+        ] {
+            rec.log_static(
+                path,
+                &rerun::SeriesLines::new()
+                    .with_colors([color(c)])
+                    .with_names([label]),
+            )?;
+        }
         rec.log_static(
             "world/contacts/points",
             &rerun::Points2D::update_fields()

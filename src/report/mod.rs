@@ -488,6 +488,11 @@ pub struct SweepFiles {
     pub png: std::path::PathBuf,
     /// `sweep_groups.png`: the same per group (absent with a single group).
     pub groups_png: Option<std::path::PathBuf>,
+    /// `sweep_causes.png`: per σ and loop mode, the outcome causes stacked.
+    pub causes_png: std::path::PathBuf,
+    /// `sweep_confusion.png`: per σ and loop mode, the prediction's confusion matrix
+    /// against the hold test, as a table.
+    pub confusion_png: std::path::PathBuf,
     /// `sweep_summary.json`: the batch summary at every σ (groups, causes, confusion
     /// matrices, closed against open).
     pub json: std::path::PathBuf,
@@ -568,6 +573,18 @@ pub fn write_sweep(
             None => groups.push((g, vec![p.clone()])),
         }
     }
+    let causes_png = dir.join("sweep_causes.png");
+    write_png(&causes_png, |tmp| {
+        plot::sweep_causes_png(tmp, &format!("{title}: outcomes"), summaries)
+    })?;
+    let confusion_png = dir.join("sweep_confusion.png");
+    write_png(&confusion_png, |tmp| {
+        plot::confusion_png(
+            tmp,
+            &format!("{title}: prediction against physics"),
+            summaries,
+        )
+    })?;
     let groups_png = if groups.len() > 1 {
         let path = dir.join("sweep_groups.png");
         write_png(&path, |tmp| plot::sweep_groups_png(tmp, &groups))?;
@@ -579,6 +596,8 @@ pub fn write_sweep(
         csv: csv_path,
         png: png_path,
         groups_png,
+        causes_png,
+        confusion_png,
         json: json_path,
         trials_csv: trials_path,
     })

@@ -125,7 +125,7 @@ impl Moments {
 }
 
 /// How breakpoints are found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ApproxMode {
     /// Split-and-merge with breakpoint adjustment (default).

@@ -20,7 +20,7 @@
 
 use image::GrayImage;
 use nalgebra::{Point2, Vector2};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::approx::{ApproxMode, ApproxSettings, Approximator, Line};
@@ -31,7 +31,7 @@ use crate::camera::PixelMapping;
 use crate::geometry::{Polygon, PolygonError};
 
 /// How the frame is split into object and background.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ThresholdMode {
     /// Otsu's threshold from the frame's histogram (default).
@@ -42,7 +42,7 @@ pub enum ThresholdMode {
 }
 
 /// Whether the object is brighter or darker than the table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Polarity {
     /// Object above the threshold (the camera's default intensities).
@@ -53,7 +53,7 @@ pub enum Polarity {
 }
 
 /// Vision tunables.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct VisionParams {
     /// Segmentation threshold.
@@ -112,7 +112,11 @@ impl VisionParams {
     pub fn validate(&self) -> Result<(), VisionError> {
         let bad =
             |field: &'static str, reason: String| VisionError::InvalidParams { field, reason };
+        let note = |field: &'static str, accepted: String| {
+            crate::model::note_range(|| format!("vision.{field}"), || accepted);
+        };
         let positive = |field: &'static str, v: f64, hi: f64| {
+            note(field, format!("(0, {hi}] px"));
             if v.is_finite() && v > 0.0 && v <= hi {
                 Ok(())
             } else {
@@ -122,12 +126,14 @@ impl VisionParams {
         positive("tolerance_px", self.tolerance_px, 50.0)?;
         positive("corner_trim_px", self.corner_trim_px, 50.0)?;
         positive("min_segment_px", self.min_segment_px, 50.0)?;
+        note("min_turn_deg", "[0, 90) deg".into());
         if !(self.min_turn_deg.is_finite() && (0.0..90.0).contains(&self.min_turn_deg)) {
             return Err(bad(
                 "min_turn_deg",
                 format!("must lie in [0, 90), got {}", self.min_turn_deg),
             ));
         }
+        note("min_contrast_grey", "[0, 255] grey levels".into());
         if !(self.min_contrast_grey.is_finite() && (0.0..=255.0).contains(&self.min_contrast_grey))
         {
             return Err(bad(
@@ -135,20 +141,29 @@ impl VisionParams {
                 format!("must lie in [0, 255], got {}", self.min_contrast_grey),
             ));
         }
+        note("min_separability", "[0, 1]".into());
         if !(self.min_separability.is_finite() && (0.0..=1.0).contains(&self.min_separability)) {
             return Err(bad(
                 "min_separability",
                 format!("must lie in [0, 1], got {}", self.min_separability),
             ));
         }
+        // No frame (at most 2^22 px) holds a larger blob or hole.
+        const MAX_AREA_PX: u32 = 1 << 22;
+        note(
+            "min_blob_area_px",
+            format!("integer in [3, {MAX_AREA_PX}] px"),
+        );
+        note(
+            "min_hole_area_px",
+            format!("integer in [0, {MAX_AREA_PX}] px"),
+        );
         if self.min_blob_area_px < 3 {
             return Err(bad(
                 "min_blob_area_px",
                 format!("must be at least 3, got {}", self.min_blob_area_px),
             ));
         }
-        // No frame (at most 2^22 px) holds a larger blob or hole.
-        const MAX_AREA_PX: u32 = 1 << 22;
         for (field, v) in [
             ("min_blob_area_px", self.min_blob_area_px),
             ("min_hole_area_px", self.min_hole_area_px),

@@ -27,8 +27,13 @@ pub const MAX_SWEEP_POINTS: usize = 64;
 )]
 pub struct Args {
     /// Scene files (TOML).
-    #[arg(required = true)]
+    #[arg(required_unless_present = "print_scene")]
     pub scenes: Vec<PathBuf>,
+    /// Print the scene reference and exit: a complete scene file with every key at its
+    /// default, what it means and the values the loader accepts (generated from the
+    /// loader; it loads as it is from `scenes/`).
+    #[arg(long, exclusive = true)]
+    pub print_scene: bool,
     /// Directory for result files (default: out/<scene name>).
     #[arg(long)]
     pub out: Option<PathBuf>,

@@ -222,13 +222,16 @@ pub fn run_sweep(
     }
     writeln!(
         out,
-        "  sweep: {}  plot: {}{}  summary: {}  trials: {}  ({} trials in {:.1} s wall)",
+        "  sweep: {}  plot: {}{}, causes {}, prediction {}  summary: {}  trials: {}  \
+         ({} trials in {:.1} s wall)",
         files.csv.display(),
         files.png.display(),
         files
             .groups_png
             .as_ref()
             .map_or(String::new(), |p| format!(", per group {}", p.display())),
+        files.causes_png.display(),
+        files.confusion_png.display(),
         files.json.display(),
         files.trials_csv.display(),
         entries.len(),

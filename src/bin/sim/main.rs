@@ -55,6 +55,13 @@ pub(crate) fn out_dir(args: &Args, model: &Model) -> PathBuf {
 }
 
 fn run(args: &Args, created: &mut Vec<PathBuf>) -> anyhow::Result<()> {
+    if args.print_scene {
+        use std::io::Write as _;
+        std::io::stdout()
+            .lock()
+            .write_all(grasplab::model::scene_reference()?.as_bytes())?;
+        return Ok(());
+    }
     if args.rrd.is_some() && args.scenes.len() > 1 {
         anyhow::bail!(
             "--rrd names one file: give one scene (or use the default <out>/recording.rrd)"
