@@ -4,7 +4,7 @@
 //!
 //! `tests/data/suite_verdicts_sigma3.csv` holds the hold verdict of every (scene, seed,
 //! loop) of the suite (`scenes/*.toml`) at σ = 3 mm, seeds 1–40 of each scene, both loops,
-//! as recorded with `dt_s = 0.002`, `solver_iterations = 8`. This test reruns the first
+//! as recorded with `dt_s = 0.002`, `solver_iterations = 8`, `pgs_iterations = 4`. This test reruns the first
 //! `GRASPLAB_AGREEMENT_SEEDS` seeds of each scene (10 by default, 240 trials; 40 for the
 //! full 960) and asserts:
 //! - the same held/not-held verdict on at least 98 % of the trials;
@@ -14,9 +14,10 @@
 //!   largest |measured − commanded| normal force over its fingers at the end of the
 //!   squeeze, over the grasp's largest commanded force) within 5 points of the recorded
 //!   one on at least 98 % of the trials that squeezed in both. (Measured when the file
-//!   was recorded: the position servos reach the commanded force within 5 % on only a
-//!   fifth of the trials (190 of 946), median error 9 %; the test guards against a change making
-//!   that worse, and the README says it.)
+//!   was recorded: the position servos reach the commanded force within 5 % on 437 of
+//!   944 squeezed trials, median error 5.9 %; with one Gauss–Seidel sweep per substep it
+//!   was 190 of 944 and 9 %. The test guards against a change making that worse, and the
+//!   README says it.)
 //!
 //! A deliberate change of the physics re-records the file
 //! (`GRASPLAB_RECORD_VERDICTS=1 GRASPLAB_AGREEMENT_SEEDS=40 cargo test --release --test
@@ -139,7 +140,7 @@ fn the_suite_keeps_its_recorded_verdicts() {
         rows.sort();
         let text = format!(
             "# The suite's hold verdicts at sigma = 3 mm, seeds 1-{seeds} of each scene, both loops \
-             (tests/verdict_agreement.rs).\n# Recorded with [trial] dt_s = 0.002, solver_iterations = 8.\n\
+             (tests/verdict_agreement.rs).\n# Recorded with [trial] dt_s = 0.002, solver_iterations = 8, pgs_iterations = 4.\n\
              {HEADER}\n{}\n",
             rows.join("\n")
         );

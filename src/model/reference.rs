@@ -87,7 +87,11 @@ const DOCS: &[(&str, &str)] = &[
     ("trial.dt_s", "Physics time step, s."),
     (
         "trial.solver_iterations",
-        "rapier solver iterations per step.",
+        "rapier solver iterations (substeps) per step.",
+    ),
+    (
+        "trial.pgs_iterations",
+        "rapier's projected Gauss–Seidel sweeps within each solver iteration (its num_internal_pgs_iterations): one lets a held grasp creep in the solver.",
     ),
     (
         "trial.length_unit_m",

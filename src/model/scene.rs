@@ -78,6 +78,7 @@ struct HandSection {
 struct TrialSection {
     dt_s: f64,
     solver_iterations: usize,
+    pgs_iterations: usize,
     length_unit_m: f64,
     contact_frequency_hz: f64,
     contact_damping_ratio: f64,
@@ -93,6 +94,11 @@ impl Default for TrialSection {
         Self {
             dt_s: 0.002,
             solver_iterations: 8,
+            // Four Gauss–Seidel sweeps per substep: with one, held grasps crept in the
+            // solver (ARCHITECTURE "The grasp creeps in the solver"); measured on the
+            // corpus's development half, four agree with a converged solver on 98 % of
+            // verdicts (one: 94 %) at about 1.4x the cost, where 32 substeps cost 2.7x.
+            pgs_iterations: 4,
             length_unit_m: 0.01,
             contact_frequency_hz: 1000.0,
             contact_damping_ratio: 10.0,
@@ -234,6 +240,9 @@ pub struct TrialParams {
     pub dt_s: f64,
     /// rapier solver iterations per step.
     pub solver_iterations: usize,
+    /// rapier's projected Gauss–Seidel iterations within each of those (its
+    /// `num_internal_pgs_iterations`).
+    pub pgs_iterations: usize,
     /// rapier's length unit (typical object size), metres.
     pub length_unit_m: f64,
     /// Natural frequency of rapier's soft contact constraints, Hz.
@@ -633,6 +642,7 @@ fn validate_trial(path: &Path, t: &TrialSection) -> Result<TrialParams, ModelErr
     let c = Check::new(path, "trial");
     let dt = c.range("dt_s", t.dt_s, 1e-5, 0.02, "s")?;
     c.count("solver_iterations", t.solver_iterations, 1, 100)?;
+    c.count("pgs_iterations", t.pgs_iterations, 1, 100)?;
     let length_unit = c.range("length_unit_m", t.length_unit_m, 1e-4, 10.0, "m")?;
     let a = Check::new(path, "trial.approach");
     let s = Check::new(path, "trial.squeeze");
@@ -646,6 +656,7 @@ fn validate_trial(path: &Path, t: &TrialSection) -> Result<TrialParams, ModelErr
     let p = TrialParams {
         dt_s: dt,
         solver_iterations: t.solver_iterations,
+        pgs_iterations: t.pgs_iterations,
         length_unit_m: length_unit,
         contact_frequency_hz: c.range(
             "contact_frequency_hz",

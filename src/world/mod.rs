@@ -146,6 +146,7 @@ impl World {
         ip.dt = t.dt_s as f32;
         ip.length_unit = t.length_unit_m as f32;
         ip.num_solver_iterations = t.solver_iterations;
+        ip.num_internal_pgs_iterations = t.pgs_iterations;
         // Near-rigid contacts: rapier's default (30 Hz) lets a servo-driven fingertip sink
         // into the object instead of loading it, so squeeze forces never build up.
         ip.contact_softness = SpringCoefficients::new(
