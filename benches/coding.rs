@@ -1,12 +1,15 @@
 //! Image difference coding speed: DCT + quantization per 8x8 block (target
-//! <= 150 ns), full baseline-JPEG encode and decode of a 176x144 frame.
+//! <= 100 ns, issue 14), full baseline-JPEG encode and decode of a 176x144
+//! frame.
 //!
-//! Baselines in the same run: for the block transform, a textbook separable
-//! DCT with a precomputed cosine table (1024 multiply-adds), rustdct through
-//! the planner's `Arc<dyn>` planned once (what the codec replaced with the
-//! statically dispatched butterfly), and the planner re-run per block (what
-//! "plan once" avoids); for the frame, the `image` crate's JPEG encoder and
-//! decoder on the same frame.
+//! Baselines in the same run: for the block transform, the codec's previous
+//! path (`transform_quantize_reference`: the statically dispatched rustdct
+//! butterfly, one call per row; same output bit for bit), a textbook
+//! separable DCT with a precomputed cosine table (1024 multiply-adds), rustdct
+//! through the planner's `Arc<dyn>` planned once (what the codec replaced
+//! with the statically dispatched butterfly), and the planner re-run per
+//! block (what "plan once" avoids); for the frame, the `image` crate's JPEG
+//! encoder and decoder on the same frame.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -18,7 +21,7 @@ use grasplab::matcher::synth;
 use image::ImageFormat;
 use rustdct::{DctPlanner, TransformType2And3};
 
-const BLOCK_TARGET_NS: f64 = 150.0;
+const BLOCK_TARGET_NS: f64 = 100.0;
 const QUALITY: u8 = 90;
 
 fn blocks() -> Vec<[f32; 64]> {
@@ -139,12 +142,21 @@ fn main() {
         .measurement_time(Duration::from_secs(2))
         .configure_from_args();
     let mut zz = [0i16; 64];
-    c.bench_function("coding/dct_quant_8x8/rustdct_planned", |b| {
+    c.bench_function("coding/dct_quant_8x8/codec", |b| {
         let mut i = 0;
         b.iter(|| {
             i = if i + 1 == blocks.len() { 0 } else { i + 1 };
             let mut blk = blocks[i];
             enc.transform_quantize(black_box(&mut blk), &mut zz);
+            black_box(zz[0])
+        });
+    });
+    c.bench_function("coding/dct_quant_8x8/reference_scalar_butterfly", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = if i + 1 == blocks.len() { 0 } else { i + 1 };
+            let mut blk = blocks[i];
+            enc.transform_quantize_reference(black_box(&mut blk), &mut zz);
             black_box(zz[0])
         });
     });
@@ -192,6 +204,7 @@ fn main() {
             }
         };
     let mut ours: Vec<f64> = Vec::new();
+    let mut reference_ns: Vec<f64> = Vec::new();
     let mut naive_ns: Vec<f64> = Vec::new();
     let mut dyn_ns: Vec<f64> = Vec::new();
     let mut replanned: Vec<f64> = Vec::new();
@@ -206,6 +219,18 @@ fn main() {
                 for blk in &blocks {
                     let mut b = *blk;
                     enc.transform_quantize(&mut b, &mut zz);
+                    black_box(zz[0]);
+                }
+            },
+            n,
+            60,
+        );
+        sample_ns(
+            &mut reference_ns,
+            || {
+                for blk in &blocks {
+                    let mut b = *blk;
+                    enc.transform_quantize_reference(&mut b, &mut zz);
                     black_box(zz[0]);
                 }
             },
@@ -286,6 +311,7 @@ fn main() {
         );
     }
     let ours = median(ours);
+    let reference_ns = median(reference_ns);
     let naive_ns = median(naive_ns);
     let dyn_ns = median(dyn_ns);
     let replanned = median(replanned);
@@ -298,13 +324,15 @@ fn main() {
     println!("\nmedians (this run):");
     println!(
         "  DCT + quantization per 8x8 block: {ours:.1} ns (target <= {BLOCK_TARGET_NS:.0} ns: {})\n    \
-         baselines: naive separable {naive_ns:.1} ns ({:.2}x ours); planner Arc<dyn> planned once \
+         baselines: previous codec path (scalar butterfly per row, same output) {reference_ns:.1} ns \
+         ({:.2}x ours); naive separable {naive_ns:.1} ns ({:.2}x); planner Arc<dyn> planned once \
          {dyn_ns:.1} ns ({:.2}x); planner per block {replanned:.1} ns ({:.2}x)",
         if ours <= BLOCK_TARGET_NS {
             "met"
         } else {
             "MISSED"
         },
+        reference_ns / ours,
         naive_ns / ours,
         dyn_ns / ours,
         replanned / ours

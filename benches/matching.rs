@@ -1,13 +1,16 @@
 //! Block matching speed: full search per 16x16 block at p = 6 with the scalar
 //! reference and every SIMD kernel of this CPU, in the same run; three-step
-//! and diamond search. Target (issue 6): full search <= 0.6 µs per block.
+//! and diamond search. Targets: full search <= 0.6 µs per block (issue 6),
+//! three-step and diamond search <= 150 ns per block (issue 14).
 //!
 //! Criterion reports its own statistics; afterwards a summary measures the
 //! median per-block time of each variant over batches of 64 different blocks,
-//! in several passes over all variants, and prints the speed-ups against the scalar reference (and of the fast
-//! searches against the analysed full search). The target applies to the
-//! SAD search itself (`full_surface`); `full_search_analysed` is reported
-//! beside it.
+//! in several passes over all variants, and prints the speed-ups against the
+//! scalar reference, and of the fast searches against the analysed full search
+//! and against their original one-candidate-at-a-time implementation
+//! (`*_reference`, same results bit for bit). The full-search target applies
+//! to the SAD search itself (`full_surface`); `full_search_analysed` is
+//! reported beside it.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -20,6 +23,7 @@ use image::GrayImage;
 
 const BLOCKS: usize = 64;
 const TARGET_NS: f64 = 600.0;
+const FAST_TARGET_NS: f64 = 150.0;
 
 /// Two QCIF-sized textured frames with independent noise and 64 random
 /// (block origin, window origin) pairs with shifts inside ±6.
@@ -83,6 +87,20 @@ fn variants() -> Vec<(String, Run)> {
         format!("diamond/{}", best.name()),
         Box::new(move |b, w| {
             black_box(m.diamond_search(b, w).unwrap());
+        }),
+    ));
+    let mut m = Matcher::with_kernel(MatchParams::default(), best).unwrap();
+    out.push((
+        format!("three_step_reference/{}", best.name()),
+        Box::new(move |b, w| {
+            black_box(m.three_step_search_reference(b, w).unwrap());
+        }),
+    ));
+    let mut m = Matcher::with_kernel(MatchParams::default(), best).unwrap();
+    out.push((
+        format!("diamond_reference/{}", best.name()),
+        Box::new(move |b, w| {
+            black_box(m.diamond_search_reference(b, w).unwrap());
         }),
     ));
     out
@@ -162,20 +180,34 @@ fn main() {
     let mut runs = variants();
     let medians = medians_ns(&mut runs, &av, &bv, &pairs, 5, 101);
     let scalar_ns = medians[0];
-    let analysed_ns = runs
-        .iter()
-        .zip(&medians)
-        .find(|((name, _), _)| name.starts_with("full_search_analysed"))
-        .map(|(_, &ns)| ns);
+    let median_of = |prefix: &str| {
+        runs.iter()
+            .zip(&medians)
+            .find(|((name, _), _)| name.starts_with(prefix))
+            .map(|(_, &ns)| ns)
+    };
+    let analysed_ns = median_of("full_search_analysed");
+    let met = |ns: f64, target: f64| if ns <= target { "met" } else { "MISSED" };
     for ((name, _), &ns) in runs.iter().zip(&medians) {
         let is_full = name.starts_with("full_surface") || name.starts_with("full_search");
+        let is_reference = name.contains("_reference/");
         let extra = if is_full && !name.ends_with("/scalar") {
-            format!(
-                "  target <= {TARGET_NS:.0} ns: {}",
-                if ns <= TARGET_NS { "met" } else { "MISSED" }
-            )
+            format!("  target <= {TARGET_NS:.0} ns: {}", met(ns, TARGET_NS))
         } else if let (false, Some(full)) = (is_full, analysed_ns) {
-            format!("  {:.2}x faster than the analysed full search", full / ns)
+            let family = name.split('/').next().unwrap_or_default();
+            let vs_reference = match median_of(&format!("{family}_reference/")) {
+                Some(reference) if !is_reference => format!(
+                    ", {:.2}x faster than the reference (same run); target <= \
+                     {FAST_TARGET_NS:.0} ns: {}",
+                    reference / ns,
+                    met(ns, FAST_TARGET_NS)
+                ),
+                _ => String::new(),
+            };
+            format!(
+                "  {:.2}x faster than the analysed full search{vs_reference}",
+                full / ns
+            )
         } else {
             String::new()
         };
@@ -187,6 +219,7 @@ fn main() {
     println!(
         "  (full_surface = the SAD search alone; full_search_analysed adds argmin, \
          sub-pixel fit, ambiguity and flags; fast searches include the same analysis \
-         minus the valley moments)"
+         minus the valley moments; *_reference = the fast searches as first implemented, \
+         one SAD call per candidate, kept as the baseline)"
     );
 }

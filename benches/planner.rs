@@ -5,7 +5,9 @@
 //! timers, each with the ratio to a baseline timed in the same run:
 //! - per triple: the analytic tests against an interior-point LP (clarabel)
 //!   deciding the same thing (a strictly positive null vector of the wrench
-//!   matrix: W λ = 0, λ ≥ 1);
+//!   matrix: W λ = 0, λ ≥ 1), and the wrench test against its first
+//!   implementation (`wrench_test_reference`, a copy kept here: same answer on
+//!   every triple, checked below; target <= 60 ns per triple, issue 14);
 //! - per map: against the 20 ms target, and against the naive enumeration
 //!   (every ordered finger assignment of every triple put through the wrench
 //!   test, no prefilter) that the planner avoids.
@@ -26,6 +28,46 @@ use grasplab::planner::*;
 use grasplab::rng::SplitMix64;
 
 const FINGERTIP_M: f64 = 0.005;
+const WRENCH_TARGET_NS: f64 = 60.0;
+
+/// `force_closure_wrench` as first implemented (the 15 pair planes in
+/// lexicographic order, scalar): the baseline of the per-triple figure.
+fn wrench_test_reference(c: &[PreparedContact; 3]) -> bool {
+    let w = [
+        c[0].wrench_cw,
+        c[0].wrench_ccw,
+        c[1].wrench_cw,
+        c[1].wrench_ccw,
+        c[2].wrench_cw,
+        c[2].wrench_ccw,
+    ];
+    let mut spans_a_plane = false;
+    for a in 0..6 {
+        for b in (a + 1)..6 {
+            let n = w[a].cross(&w[b]);
+            let nn = n.norm_squared();
+            if nn <= 1e-24 {
+                continue;
+            }
+            spans_a_plane = true;
+            let tol = 1e-12 * nn.sqrt();
+            let mut pos = false;
+            let mut neg = false;
+            for (k, wk) in w.iter().enumerate() {
+                if k == a || k == b {
+                    continue;
+                }
+                let s = n.dot(wk);
+                pos |= s > tol;
+                neg |= s < -tol;
+            }
+            if !(pos && neg) {
+                return false;
+            }
+        }
+    }
+    spans_a_plane
+}
 
 fn triple_pool(n: usize) -> Vec<[PreparedContact; 3]> {
     let mut rng = SplitMix64::new(1);
@@ -153,7 +195,24 @@ fn print_medians() {
             31,
         ) / pool.len() as f64
     };
-    let wrench = per(&|t| force_closure_wrench(t));
+    assert!(
+        pool.iter()
+            .all(|t| force_closure_wrench(t) == wrench_test_reference(t)),
+        "the wrench test disagrees with its reference"
+    );
+    // Alternating rounds, so a load spike from another process does not land
+    // on one of the two only.
+    let (mut ours, mut theirs) = (Vec::new(), Vec::new());
+    for _ in 0..5 {
+        ours.push(per(&|t| force_closure_wrench(t)));
+        theirs.push(per(&|t| wrench_test_reference(t)));
+    }
+    let middle = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let wrench = middle(ours);
+    let wrench_reference = middle(theirs);
     let geo = per(&|t| force_closure_geometric(t).is_force_closure());
     let both = per(&|t| force_closure_wrench(t) && force_closure_geometric(t).is_force_closure());
     let lp_pool = &pool[..256];
@@ -171,6 +230,16 @@ fn print_medians() {
         wrench * 1e9,
         1.0 / wrench,
         lp / wrench
+    );
+    println!(
+        "      target <= {WRENCH_TARGET_NS:.0} ns: {}; reference (first implementation) {:8.1} ns, {:.2}x this",
+        if wrench * 1e9 <= WRENCH_TARGET_NS {
+            "met"
+        } else {
+            "MISSED"
+        },
+        wrench_reference * 1e9,
+        wrench_reference / wrench
     );
     println!(
         "  (a) geometric test   {:8.1} ns  ({:.2e} triples/s)  LP/this = {:.0}",

@@ -42,9 +42,11 @@ pub struct JpegEncoder {
     quality: u8,
     /// Quantization table, natural order (row = vertical frequency).
     quant: [u8; 64],
-    /// DCT scale / Q in the transposed layout the raw DCT produces.
+    /// DCT scale / Q in natural order (what [`Dct8::forward_raw`] produces).
     forward_scale: [f32; 64],
-    /// Zig-zag position -> transposed index.
+    /// The same factors in the transposed layout of the reference path.
+    forward_scale_transposed: [f32; 64],
+    /// Zig-zag position -> transposed index (reference path).
     zigzag_transposed: [u8; 64],
     dct: Dct8,
     dc: HuffmanEncoder,
@@ -74,15 +76,55 @@ fn quantize(x: f32, limit: f32) -> i32 {
     unsafe { clamped.to_int_unchecked::<i32>() }
 }
 
+/// Scales the natural-order coefficients by `scale` (DCT scale / Q), rounds
+/// and clamps them (DC to −1024..=1023, AC to ±1023) and writes them in
+/// zig-zag order: the quantizer of [`quantize_zigzag_reference`] without
+/// zero-filling a buffer it then overwrites.
+#[inline]
+fn quantize_zigzag(coefficients: &[f32; 64], scale: &[f32; 64], zigzag_out: &mut [i16; 64]) {
+    let mut q: [i32; 64] = std::array::from_fn(|i| quantize(coefficients[i] * scale[i], 1023.0));
+    // DC may reach -1024 (an all-black block at Q = 1).
+    q[0] = quantize(coefficients[0] * scale[0], 1024.0).min(1023);
+    for (o, &z) in zigzag_out.iter_mut().zip(ZIGZAG.iter()) {
+        // `& 63` proves the index in range (entries are < 64), so no bounds check.
+        *o = q[z as usize & 63] as i16;
+    }
+}
+
+/// Scales the coefficients by `scale` (DCT scale / Q, same layout), rounds
+/// and clamps them (DC to −1024..=1023, AC to ±1023) and writes them in
+/// zig-zag order: `zigzag_out[k] = q[order[k]]`. The reference path's
+/// quantizer, as first implemented.
+#[inline]
+fn quantize_zigzag_reference(
+    coefficients: &[f32; 64],
+    scale: &[f32; 64],
+    order: &[u8; 64],
+    zigzag_out: &mut [i16; 64],
+) {
+    let mut q = [0i32; 64];
+    for ((o, &c), &s) in q.iter_mut().zip(coefficients.iter()).zip(scale.iter()) {
+        *o = quantize(c * s, 1023.0);
+    }
+    // DC may reach -1024 (an all-black block at Q = 1).
+    q[0] = quantize(coefficients[0] * scale[0], 1024.0).min(1023);
+    for (o, &t) in zigzag_out.iter_mut().zip(order.iter()) {
+        // `& 63` proves the index in range (entries are < 64), so no bounds check.
+        *o = q[t as usize & 63] as i16;
+    }
+}
+
 impl JpegEncoder {
     /// An encoder at `quality` 1..=100 (IJG scaling of the Annex K table).
     pub fn new(quality: u8) -> Result<Self, CodingError> {
         let quant = scaled_luminance_table(quality)?;
         let mut forward_scale = [0f32; 64];
+        let mut forward_scale_transposed = [0f32; 64];
         for v in 0..8 {
             for u in 0..8 {
-                forward_scale[u * 8 + v] =
-                    FORWARD_AXIS_SCALE[u] * FORWARD_AXIS_SCALE[v] / quant[v * 8 + u] as f32;
+                let s = FORWARD_AXIS_SCALE[u] * FORWARD_AXIS_SCALE[v] / quant[v * 8 + u] as f32;
+                forward_scale[v * 8 + u] = s;
+                forward_scale_transposed[u * 8 + v] = s;
             }
         }
         let mut zigzag_transposed = [0u8; 64];
@@ -93,6 +135,7 @@ impl JpegEncoder {
             quality,
             quant,
             forward_scale,
+            forward_scale_transposed,
             zigzag_transposed,
             dct: Dct8::new(),
             dc: HuffmanEncoder::new(&DC_LUMINANCE_BITS, &DC_LUMINANCE_VALUES)?,
@@ -123,23 +166,32 @@ impl JpegEncoder {
     /// Level-shifted 8x8 block (`f - 128`, natural order) to quantized
     /// coefficients in zig-zag order: DCT-II, scale, divide by Q, round half
     /// away from zero. DC is clamped to −1024..=1023 and AC to ±1023, the
-    /// ranges the baseline Huffman categories cover.
+    /// ranges the baseline Huffman categories cover. `block` is scratch: it
+    /// holds the unscaled coefficients (natural order) afterwards.
     pub fn transform_quantize(&mut self, block: &mut [f32; 64], zigzag_out: &mut [i16; 64]) {
+        // The coefficients come out in natural order, so the zig-zag table
+        // indexes them directly.
+        self.dct.forward_raw(block);
+        quantize_zigzag(block, &self.forward_scale, zigzag_out);
+    }
+
+    /// [`JpegEncoder::transform_quantize`] as first implemented: one scalar
+    /// rustdct butterfly call per row (coefficients in transposed layout).
+    /// Same output, bit for bit; kept as the baseline the equivalence tests
+    /// and the coding bench compare against.
+    #[doc(hidden)]
+    pub fn transform_quantize_reference(
+        &mut self,
+        block: &mut [f32; 64],
+        zigzag_out: &mut [i16; 64],
+    ) {
         self.dct.forward_raw_transposed(block);
-        let mut q = [0i32; 64];
-        for ((o, &c), &s) in q
-            .iter_mut()
-            .zip(block.iter())
-            .zip(self.forward_scale.iter())
-        {
-            *o = quantize(c * s, 1023.0);
-        }
-        // DC may reach -1024 (an all-black block at Q = 1).
-        q[0] = quantize(block[0] * self.forward_scale[0], 1024.0).min(1023);
-        for (o, &t) in zigzag_out.iter_mut().zip(self.zigzag_transposed.iter()) {
-            // `& 63` proves the index in range (entries are < 64), so no bounds check.
-            *o = q[t as usize & 63] as i16;
-        }
+        quantize_zigzag_reference(
+            block,
+            &self.forward_scale_transposed,
+            &self.zigzag_transposed,
+            zigzag_out,
+        );
     }
 
     /// Loads block (bx, by) level-shifted, replicating the last row/column
@@ -318,5 +370,49 @@ impl JpegEncoder {
         }
         // SOS: 1 component (id 1, DC 0 / AC 0), spectral 0..63, no approximation.
         out.extend_from_slice(&[0xFF, 0xDA, 0x00, 0x08, 0x01, 0x01, 0x00, 0x00, 0x3F, 0x00]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig {
+            cases: 2048,
+            ..proptest::prelude::ProptestConfig::default()
+        })]
+
+        /// The fast transform + quantization gives exactly the reference
+        /// path's coefficients, at any quality (clamps included: quality 100
+        /// has Q = 1, where a flat ±128 block reaches the DC limits).
+        #[test]
+        fn transform_quantize_equals_the_reference(
+            quality in 1u8..=100,
+            pixels in proptest::collection::vec(
+                proptest::prop_oneof![0u8..=255, proptest::sample::select(vec![0u8, 255])],
+                64,
+            ),
+        ) {
+            let mut enc = JpegEncoder::new(quality).unwrap();
+            let block: [f32; 64] = std::array::from_fn(|i| pixels[i] as f32 - 128.0);
+            let (mut a, mut b) = (block, block);
+            let (mut za, mut zb) = ([0i16; 64], [0i16; 64]);
+            enc.transform_quantize(&mut a, &mut za);
+            enc.transform_quantize_reference(&mut b, &mut zb);
+            proptest::prop_assert_eq!(za, zb);
+        }
+    }
+
+    #[test]
+    fn flat_extreme_blocks_hit_the_dc_clamps_identically() {
+        let mut enc = JpegEncoder::new(100).unwrap();
+        for level in [-128.0f32, 127.0] {
+            let (mut a, mut b) = ([level; 64], [level; 64]);
+            let (mut za, mut zb) = ([0i16; 64], [0i16; 64]);
+            enc.transform_quantize(&mut a, &mut za);
+            enc.transform_quantize_reference(&mut b, &mut zb);
+            assert_eq!(za, zb);
+        }
     }
 }

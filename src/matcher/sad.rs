@@ -183,8 +183,9 @@ pub(crate) fn block16_sums(kernel: Kernel, block: &[u8; 256], mean: Option<u8>) 
     }
 }
 
-/// Single-candidate SAD for N = 16 with the best instruction set available
-/// (SSE2 on every x86_64); used by the fast searches. Falls back to scalar.
+/// Single-candidate SAD for N = 16 with SSE2 (on every x86_64), one call per
+/// candidate; used by the fast searches' reference paths (the fast searches
+/// themselves go through [`with_sad16`]). Falls back to scalar.
 #[inline]
 pub(crate) fn sad16(
     kernel: Kernel,
@@ -203,6 +204,68 @@ pub(crate) fn sad16(
     }
     let _ = (kernel, block);
     sad_scalar(reference, window, 16, ox, oy)
+}
+
+/// Something that runs with a SAD function `(ox, oy) -> SAD of the block at
+/// window offset (ox, oy)`: the fast searches. Generic (not `dyn`) so that
+/// [`with_sad16`] can compile it, SAD inlined, for the kernel's instruction set.
+pub(crate) trait SadUser {
+    /// What the run returns.
+    type Out;
+    /// Runs with `sad`; must be `#[inline(always)]` for the SIMD SAD to
+    /// inline into the caller's loop.
+    fn run(self, sad: impl FnMut(usize, usize) -> u32) -> Self::Out;
+}
+
+/// Runs `user` with the N = 16 single-candidate SAD of `kernel` (same
+/// integer SADs as [`sad16`]). The AVX2 path is a `#[target_feature]`
+/// function with `user` inlined into it, so the search loop calls no
+/// function per candidate. Offsets whose block leaves the window go to the
+/// bounds-checked scalar reference, so the SIMD code never reads outside the
+/// view whatever `user` asks for.
+#[inline(always)]
+pub(crate) fn with_sad16<U: SadUser>(
+    kernel: Kernel,
+    block: &[u8; 256],
+    reference: &GrayView,
+    window: &GrayView,
+    user: U,
+) -> U::Out {
+    let bound = simd_bound(window);
+    #[cfg(target_arch = "x86_64")]
+    match kernel {
+        Kernel::Scalar => {}
+        // The AVX-512 kernel's CPUs have AVX2 too, but that is checked, not
+        // assumed (the detection result is cached).
+        Kernel::Avx2 | Kernel::Avx512Bw
+            if kernel == Kernel::Avx2 || is_x86_feature_detected!("avx2") =>
+        {
+            // SAFETY: AVX2 is checked when an Avx2 matcher is built, and just
+            // above otherwise.
+            return unsafe { x86::run_avx2(block, reference, window, user) };
+        }
+        _ => {
+            return user.run(|ox, oy| {
+                if ox.max(oy) < bound {
+                    // SAFETY: every non-scalar kernel implies SSE2 (checked
+                    // when the matcher is built); the block at (ox, oy) lies
+                    // inside the window (checked just above).
+                    unsafe { x86::sad16_sse2(block, window, ox, oy) }
+                } else {
+                    sad_scalar(reference, window, 16, ox, oy)
+                }
+            });
+        }
+    }
+    let _ = (kernel, block, bound);
+    user.run(|ox, oy| sad_scalar(reference, window, 16, ox, oy))
+}
+
+/// Offsets `ox, oy < simd_bound(window)` put the whole 16x16 block inside
+/// `window` (one comparison per candidate in the search loop); 0, so never,
+/// when the window is smaller than 16.
+fn simd_bound(window: &GrayView) -> usize {
+    (window.width().min(window.height()) + 1).saturating_sub(16)
 }
 
 /// Full N = 16 cost surface with the chosen kernel. `out` must hold at least
@@ -296,6 +359,72 @@ mod x86 {
         }
         let hi = _mm_unpackhi_epi64(acc, acc);
         _mm_cvtsi128_si32(_mm_add_epi64(acc, hi)) as u32
+    }
+
+    /// SAD of the packed 16x16 block against the window block at `(ox, oy)`,
+    /// AVX2: each 256-bit `vpsadbw` takes two consecutive window rows (one
+    /// per lane) against the two matching block rows, which sit contiguously
+    /// in the packed block; two accumulators halve the dependency chain.
+    ///
+    /// # Safety
+    /// AVX2 must be available; the 16x16 block at `(ox, oy)` must lie inside `window`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(super) unsafe fn sad16_avx2(
+        block: &[u8; 256],
+        window: &GrayView,
+        ox: usize,
+        oy: usize,
+    ) -> u32 {
+        let stride = window.stride();
+        // SAFETY: (ox, oy) lies inside the window (caller contract).
+        let mut row = unsafe { window.data().as_ptr().add(oy * stride + ox) };
+        let mut acc = [_mm256_setzero_si256(); 2];
+        for r in (0..16).step_by(2) {
+            // SAFETY: rows oy + r, oy + r + 1 (r + 1 < 16) and columns
+            // ox..ox+16 lie inside the window; block bytes 16r..16r+32 lie
+            // inside its 256.
+            unsafe {
+                let w = _mm256_loadu2_m128i(row.add(stride).cast(), row.cast());
+                let b = _mm256_loadu_si256(block.as_ptr().add(16 * r).cast());
+                let a = &mut acc[(r / 2) % 2];
+                *a = _mm256_add_epi64(*a, _mm256_sad_epu8(w, b));
+            }
+            // Stepping one pointer (rather than indexing rows by multiples of
+            // the stride) keeps two registers live instead of sixteen; the
+            // last step points one row past the block and is never read.
+            row = row.wrapping_add(2 * stride);
+        }
+        let acc = _mm256_add_epi64(acc[0], acc[1]);
+        let s = _mm_add_epi64(
+            _mm256_castsi256_si128(acc),
+            _mm256_extracti128_si256::<1>(acc),
+        );
+        _mm_cvtsi128_si32(_mm_add_epi64(s, _mm_unpackhi_epi64(s, s))) as u32
+    }
+
+    /// [`super::with_sad16`]'s AVX2 path: `user` inlined into an AVX2
+    /// function, with [`sad16_avx2`] inlined into it.
+    ///
+    /// # Safety
+    /// AVX2 must be available.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn run_avx2<U: super::SadUser>(
+        block: &[u8; 256],
+        reference: &GrayView,
+        window: &GrayView,
+        user: U,
+    ) -> U::Out {
+        let bound = super::simd_bound(window);
+        user.run(|ox, oy| {
+            if ox.max(oy) < bound {
+                // SAFETY: AVX2 is available (this function's contract); the
+                // block at (ox, oy) lies inside the window (checked above).
+                unsafe { sad16_avx2(block, window, ox, oy) }
+            } else {
+                super::sad_scalar(reference, window, 16, ox, oy)
+            }
+        })
     }
 
     /// Full surface, SSE2: one `psadbw` per block row per candidate, reading

@@ -9,11 +9,11 @@
 //! content that matches V appears displaced by `(+dx, +dy)` from the window
 //! centre.
 
-use nalgebra::Vector2;
+use nalgebra::{Matrix3, Vector2, Vector3};
 use thiserror::Error;
 
 use super::analysis::{self, Ambiguity, AmbiguityParams, AmbiguitySource};
-use super::sad::{self, Kernel};
+use super::sad::{self, Kernel, SadUser};
 use crate::imaging::GrayView;
 
 /// Largest supported block side: keeps N² · 255 far inside `u32`.
@@ -23,6 +23,31 @@ pub const MAX_SEARCH_RANGE_PX: usize = 64;
 
 /// Marks a surface entry a fast search has not evaluated.
 const NOT_EVALUATED: u32 = u32::MAX;
+
+/// Three-step search ring (scaled by the step).
+const RING: [(i32, i32); 8] = [
+    (-1, -1),
+    (0, -1),
+    (1, -1),
+    (-1, 0),
+    (1, 0),
+    (-1, 1),
+    (0, 1),
+    (1, 1),
+];
+/// Diamond search: the large diamond without its centre.
+const LARGE: [(i32, i32); 8] = [
+    (0, -2),
+    (-1, -1),
+    (1, -1),
+    (-2, 0),
+    (2, 0),
+    (-1, 1),
+    (1, 1),
+    (0, 2),
+];
+/// Diamond search: the small diamond without its centre.
+const SMALL: [(i32, i32); 4] = [(0, -1), (-1, 0), (1, 0), (0, 1)];
 
 /// Why a match could not be computed.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -251,6 +276,12 @@ pub struct Matcher {
     block: [u8; 256],
     packed: Vec<u8>,
     evaluations: usize,
+    /// Σ SAD over the entries a fast search evaluated (exact), so the mean
+    /// needs no scan of the surface.
+    sparse_sum: u64,
+    /// Inverse of the cone fit's normal matrix when all eight neighbours are
+    /// present: it depends only on the offsets, so it is formed once.
+    cone_inverse: Option<Matrix3<f64>>,
 }
 
 impl Matcher {
@@ -280,6 +311,8 @@ impl Matcher {
                 Vec::new()
             },
             evaluations: 0,
+            sparse_sum: 0,
+            cone_inverse: full_hood_cone_normal_matrix().try_inverse(),
         })
     }
 
@@ -332,7 +365,7 @@ impl Matcher {
         self.check(reference, window)?;
         self.fill_surface(reference, window);
         let best = self.argmin_full();
-        Ok(self.analyse(SearchMethod::Full, best, reference, window))
+        Ok(self.analyse(SearchMethod::Full, best, reference, window, Path::Fast))
     }
 
     /// Computes the full SAD surface into the internal buffer without
@@ -380,30 +413,7 @@ impl Matcher {
         reference: &GrayView,
         window: &GrayView,
     ) -> Result<MatchResult, MatchError> {
-        self.check(reference, window)?;
-        self.begin_sparse(reference);
-        let p = self.params.search_range_px as i32;
-        let mut centre = (0i32, 0i32);
-        let mut best = self.eval(reference, window, centre.0, centre.1);
-        let mut step = (p + 2) / 2;
-        loop {
-            const RING: [(i32, i32); 8] = [
-                (-1, -1),
-                (0, -1),
-                (1, -1),
-                (-1, 0),
-                (1, 0),
-                (-1, 1),
-                (0, 1),
-                (1, 1),
-            ];
-            centre = self.probe(reference, window, centre, &RING, step, &mut best);
-            if step == 1 {
-                break;
-            }
-            step = (step + 1) / 2;
-        }
-        Ok(self.analyse(SearchMethod::ThreeStep, centre, reference, window))
+        self.fast_search(Walk::ThreeStep, reference, window)
     }
 
     /// Diamond search: repeat the 9-point large diamond (±2 on the axes, ±1
@@ -414,17 +424,79 @@ impl Matcher {
         reference: &GrayView,
         window: &GrayView,
     ) -> Result<MatchResult, MatchError> {
-        const LARGE: [(i32, i32); 8] = [
-            (0, -2),
-            (-1, -1),
-            (1, -1),
-            (-2, 0),
-            (2, 0),
-            (-1, 1),
-            (1, 1),
-            (0, 2),
-        ];
-        const SMALL: [(i32, i32); 4] = [(0, -1), (-1, 0), (1, 0), (0, 1)];
+        self.fast_search(Walk::Diamond, reference, window)
+    }
+
+    /// The fast searches: the walk (search, then the 3x3 neighbourhood the
+    /// analysis needs) runs with the kernel's SAD inlined into it (see
+    /// [`sad::with_sad16`]), and the analysis takes the mean from the walk's
+    /// running sum and the specialised full-neighbourhood fits. Candidates are
+    /// visited in the same order with the same comparisons as the reference
+    /// walk, so the surface, the motion and every reported figure are the same.
+    fn fast_search(
+        &mut self,
+        walk: Walk,
+        reference: &GrayView,
+        window: &GrayView,
+    ) -> Result<MatchResult, MatchError> {
+        self.check(reference, window)?;
+        self.begin_sparse(reference);
+        let walker = Walker {
+            surface: &mut self.surface,
+            p: self.params.search_range_px as i32,
+            walk,
+        };
+        let n = self.params.block_size_px;
+        let (best, evaluations, sum) = if n == 16 {
+            sad::with_sad16(self.kernel, &self.block, reference, window, walker)
+        } else {
+            walker.run(|ox, oy| sad::sad_scalar(reference, window, n, ox, oy))
+        };
+        self.evaluations = evaluations;
+        self.sparse_sum = sum;
+        Ok(self.analyse(walk.method(), best, reference, window, Path::Fast))
+    }
+
+    /// [`Matcher::three_step_search`] as first implemented: one SAD call per
+    /// candidate, the mean SAD by a scan of the surface, the general
+    /// neighbourhood fits. Same result, bit for bit; kept as the baseline the
+    /// equivalence tests and the matching bench compare against.
+    #[doc(hidden)]
+    pub fn three_step_search_reference(
+        &mut self,
+        reference: &GrayView,
+        window: &GrayView,
+    ) -> Result<MatchResult, MatchError> {
+        self.check(reference, window)?;
+        self.begin_sparse(reference);
+        let p = self.params.search_range_px as i32;
+        let mut centre = (0i32, 0i32);
+        let mut best = self.eval(reference, window, centre.0, centre.1);
+        let mut step = (p + 2) / 2;
+        loop {
+            centre = self.probe(reference, window, centre, &RING, step, &mut best);
+            if step == 1 {
+                break;
+            }
+            step = (step + 1) / 2;
+        }
+        Ok(self.analyse(
+            SearchMethod::ThreeStep,
+            centre,
+            reference,
+            window,
+            Path::Reference,
+        ))
+    }
+
+    /// [`Matcher::diamond_search`] as first implemented (see
+    /// [`Matcher::three_step_search_reference`]); same result, bit for bit.
+    #[doc(hidden)]
+    pub fn diamond_search_reference(
+        &mut self,
+        reference: &GrayView,
+        window: &GrayView,
+    ) -> Result<MatchResult, MatchError> {
         self.check(reference, window)?;
         self.begin_sparse(reference);
         let mut centre = (0i32, 0i32);
@@ -437,12 +509,19 @@ impl Matcher {
             centre = next;
         }
         let next = self.probe(reference, window, centre, &SMALL, 1, &mut best);
-        Ok(self.analyse(SearchMethod::Diamond, next, reference, window))
+        Ok(self.analyse(
+            SearchMethod::Diamond,
+            next,
+            reference,
+            window,
+            Path::Reference,
+        ))
     }
 
     fn begin_sparse(&mut self, reference: &GrayView) {
         self.surface.fill(NOT_EVALUATED);
         self.evaluations = 0;
+        self.sparse_sum = 0;
         if self.params.block_size_px == 16 {
             sad::pack_block16(reference, &mut self.block);
         }
@@ -493,6 +572,7 @@ impl Matcher {
         };
         self.surface[idx] = c;
         self.evaluations += 1;
+        self.sparse_sum += c as u64;
         c
     }
 
@@ -524,22 +604,38 @@ impl Matcher {
         best: (i32, i32),
         reference: &GrayView,
         window: &GrayView,
+        path: Path,
     ) -> MatchResult {
         let p = self.params.search_range_px as i32;
         let shifts = self.params.shifts();
         let n = self.params.block_size_px;
         let (bx, by) = best;
-        // Fast searches may not have evaluated every neighbour the analysis needs.
-        for oy in -1..=1 {
-            for ox in -1..=1 {
-                let (x, y) = (bx + ox, by + oy);
-                if x.abs() <= p && y.abs() <= p {
-                    self.eval(reference, window, x, y);
+        let sparse = method != SearchMethod::Full;
+        let fast = path == Path::Fast;
+        // Fast searches may not have evaluated every neighbour the analysis
+        // needs (the fast walk evaluates them itself).
+        if !fast {
+            for oy in -1..=1 {
+                for ox in -1..=1 {
+                    let (x, y) = (bx + ox, by + oy);
+                    if x.abs() <= p && y.abs() <= p {
+                        self.eval(reference, window, x, y);
+                    }
                 }
             }
         }
         let n2 = (n * n) as f64;
-        let mean_sad = self.mean_sad();
+        let mean_sad = if fast && sparse {
+            // The same exact integer sum and count as the scan in `mean_sad`.
+            if self.evaluations == 0 {
+                0.0
+            } else {
+                self.sparse_sum as f64 / self.evaluations as f64
+            }
+        } else {
+            self.mean_sad()
+        };
+        let cone_inverse = self.cone_inverse;
         let params = self.params;
         let a = &params.ambiguity;
         let surface = self.cost_surface();
@@ -548,13 +644,40 @@ impl Matcher {
         // The 3x3 neighbourhood in MAD, looked up once (None outside the window).
         let inv_n2 = 1.0 / n2;
         let mut hood = [None; 9];
-        for (k, h) in hood.iter_mut().enumerate() {
-            let (ox, oy) = (k as i32 % 3 - 1, k as i32 / 3 - 1);
-            *h = surface.sad(bx + ox, by + oy).map(|v| v as f64 * inv_n2);
+        // Strictly inside the window all eight neighbours exist (evaluated by
+        // the walk or the full search): read them by direct index.
+        let interior = bx.abs() < p && by.abs() < p;
+        let mut full_hood = [0.0; 9];
+        if fast && interior {
+            let centre = (by + p) as usize * shifts + (bx + p) as usize;
+            let rows = &surface.raw()[centre - shifts - 1..centre + shifts + 2];
+            for (k, (h, f)) in hood.iter_mut().zip(&mut full_hood).enumerate() {
+                let v = rows[k / 3 * shifts + k % 3];
+                debug_assert_ne!(v, NOT_EVALUATED);
+                *f = v as f64 * inv_n2;
+                *h = Some(*f);
+            }
+        } else {
+            for (k, h) in hood.iter_mut().enumerate() {
+                let (ox, oy) = (k as i32 % 3 - 1, k as i32 / 3 - 1);
+                *h = surface.sad(bx + ox, by + oy).map(|v| v as f64 * inv_n2);
+            }
         }
         let at = |ox: i32, oy: i32| hood[((oy + 1) * 3 + ox + 1) as usize];
-        let (cxx, cyy, cxy) = analysis::local_curvature(c0, &at);
-        let (slope_weak, slope_strong, cone_direction) = analysis::cone_fit(c0, &at);
+        // With all eight neighbours the specialised forms skip the Option
+        // plumbing and the cone fit's normal matrix and its inverse (constant
+        // then); same operations in the same order.
+        let (cxx, cyy, cxy, (slope_weak, slope_strong, cone_direction)) =
+            match (fast && interior, cone_inverse) {
+                (true, Some(inv)) => {
+                    let (cxx, cyy, cxy) = local_curvature_full_hood(c0, &full_hood);
+                    (cxx, cyy, cxy, cone_fit_full_hood(c0, &full_hood, &inv))
+                }
+                _ => {
+                    let (cxx, cyy, cxy) = analysis::local_curvature(c0, &at);
+                    (cxx, cyy, cxy, analysis::cone_fit(c0, &at))
+                }
+            };
 
         let (source, spread_weak, spread_strong, weak_direction, weak_ambiguous, all_ambiguous) =
             if method == SearchMethod::Full {
@@ -655,8 +778,11 @@ impl Matcher {
             (min_sad as f64 / mean_sad).min(1.0)
         };
         let activity = if n == 16 {
-            // Re-pack: the scalar full search never packs the block.
-            sad::pack_block16(reference, &mut self.block);
+            // Re-pack: the scalar full search never packs the block (a fast
+            // search packed it in `begin_sparse`).
+            if !(fast && sparse) {
+                sad::pack_block16(reference, &mut self.block);
+            }
             let sum = sad::block16_sums(self.kernel, &self.block, None);
             let mean = ((sum + 128) / 256) as u8;
             sad::block16_sums(self.kernel, &self.block, Some(mean)) as f64 / 256.0
@@ -733,6 +859,198 @@ fn block_activity(reference: &GrayView, n: usize) -> f64 {
     dev as f64 / n2 as f64
 }
 
+/// Which implementation runs (both give identical results).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Path {
+    /// Inlined SADs, running SAD sum, specialised full-neighbourhood analysis.
+    Fast,
+    /// The original code, one SAD call per candidate, kept as the baseline.
+    Reference,
+}
+
+/// A fast search's walk over the window.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Walk {
+    ThreeStep,
+    Diamond,
+}
+
+impl Walk {
+    fn method(self) -> SearchMethod {
+        match self {
+            Walk::ThreeStep => SearchMethod::ThreeStep,
+            Walk::Diamond => SearchMethod::Diamond,
+        }
+    }
+}
+
+/// A fast search over a fresh (all [`NOT_EVALUATED`]) surface of range `p`:
+/// returns the best motion, the number of SADs evaluated and their sum.
+struct Walker<'a> {
+    surface: &'a mut [u32],
+    p: i32,
+    walk: Walk,
+}
+
+impl SadUser for Walker<'_> {
+    type Out = ((i32, i32), usize, u64);
+
+    /// The walks of [`Matcher::three_step_search_reference`] and
+    /// [`Matcher::diamond_search_reference`] over a memoised `eval`, then the
+    /// 3x3 neighbourhood of the winner, as the reference's `analyse` does.
+    #[inline(always)]
+    fn run(self, mut sad: impl FnMut(usize, usize) -> u32) -> Self::Out {
+        // Window offsets (o = motion + p) throughout: one unsigned comparison
+        // per coordinate tests the range, and the offset is the SAD's argument.
+        let p = self.p;
+        let span = 2 * p as u32;
+        let shifts = (2 * p + 1) as usize;
+        let surface = self.surface;
+        let mut evaluations = 0usize;
+        let mut sum = 0u64;
+        let mut eval = |(ox, oy): (u32, u32)| {
+            let (ox, oy) = (ox as usize, oy as usize);
+            let slot = oy * shifts + ox;
+            let cached = surface[slot];
+            if cached != NOT_EVALUATED {
+                return cached;
+            }
+            let c = sad(ox, oy);
+            surface[slot] = c;
+            evaluations += 1;
+            sum += c as u64;
+            c
+        };
+        let mut centre = (p as u32, p as u32);
+        let mut best = eval(centre);
+        let best_offset = match self.walk {
+            Walk::ThreeStep => {
+                let mut step = (p + 2) / 2;
+                loop {
+                    centre = probe(&mut eval, span, centre, &RING, step, &mut best);
+                    if step == 1 {
+                        break centre;
+                    }
+                    step = (step + 1) / 2;
+                }
+            }
+            Walk::Diamond => {
+                loop {
+                    let next = probe(&mut eval, span, centre, &LARGE, 1, &mut best);
+                    if next == centre {
+                        break;
+                    }
+                    centre = next;
+                }
+                probe(&mut eval, span, centre, &SMALL, 1, &mut best)
+            }
+        };
+        // The neighbourhood the analysis needs (the centre itself is evaluated).
+        for (dx, dy) in RING {
+            let o = (
+                best_offset.0.wrapping_add_signed(dx),
+                best_offset.1.wrapping_add_signed(dy),
+            );
+            if o.0 <= span && o.1 <= span {
+                eval(o);
+            }
+        }
+        let motion = (best_offset.0 as i32 - p, best_offset.1 as i32 - p);
+        (motion, evaluations, sum)
+    }
+}
+
+/// [`Matcher::probe`] over a memoised `eval` of window offsets `0..=span`
+/// (motion + p): a fixed-size pattern, and a negative coordinate wraps to a
+/// large unsigned one, so one comparison per axis tests the range.
+#[inline(always)]
+fn probe<const N: usize>(
+    eval: &mut impl FnMut((u32, u32)) -> u32,
+    span: u32,
+    centre: (u32, u32),
+    pattern: &[(i32, i32); N],
+    step: i32,
+    best: &mut u32,
+) -> (u32, u32) {
+    let mut next = centre;
+    for &(dx, dy) in pattern {
+        let o = (
+            centre.0.wrapping_add_signed(dx * step),
+            centre.1.wrapping_add_signed(dy * step),
+        );
+        if o.0 > span || o.1 > span {
+            continue;
+        }
+        let c = eval(o);
+        if c < *best {
+            *best = c;
+            next = o;
+        }
+    }
+    next
+}
+
+/// Offsets of the 3x3 neighbourhood in the order the cone fit visits them
+/// (row-major, centre skipped), as `(x, y)` in px.
+fn hood_offsets() -> impl Iterator<Item = (usize, f64, f64)> {
+    (0..9)
+        .filter(|&k| k != 4)
+        .map(|k| (k, (k % 3) as f64 - 1.0, (k / 3) as f64 - 1.0))
+}
+
+/// The cone fit's feature vector (x², 2xy, y²) of offset (x, y).
+#[inline]
+fn cone_feature(x: f64, y: f64) -> Vector3<f64> {
+    Vector3::new(x * x, 2.0 * x * y, y * y)
+}
+
+/// Normal matrix Σ f fᵀ of [`analysis::cone_fit`] with all eight neighbours
+/// present, accumulated in the same order (its entries are small integers).
+fn full_hood_cone_normal_matrix() -> Matrix3<f64> {
+    let mut m = Matrix3::<f64>::zeros();
+    for (_, x, y) in hood_offsets() {
+        let f = cone_feature(x, y);
+        m += f * f.transpose();
+    }
+    m
+}
+
+/// [`analysis::cone_fit`] for a complete neighbourhood (`hood[(oy+1)*3 + ox+1]`,
+/// MAD), with the inverse of [`full_hood_cone_normal_matrix`]: the same
+/// operations in the same order, minus forming and inverting the constant
+/// matrix.
+#[inline]
+fn cone_fit_full_hood(
+    c0: f64,
+    hood: &[f64; 9],
+    inverse: &Matrix3<f64>,
+) -> (f64, f64, Vector2<f64>) {
+    let mut r = Vector3::<f64>::zeros();
+    for (k, x, y) in hood_offsets() {
+        let d = (hood[k] - c0).max(0.0);
+        r += cone_feature(x, y) * (d * d);
+    }
+    let a = inverse * r;
+    let (lo, hi, weak) = analysis::sym2_eigen(a[0], a[1], a[2]);
+    (lo.max(0.0).sqrt(), hi.max(0.0).sqrt(), weak)
+}
+
+/// [`analysis::local_curvature`] for a complete neighbourhood: the same
+/// expressions, without the missing-neighbour cases.
+#[inline]
+fn local_curvature_full_hood(c0: f64, hood: &[f64; 9]) -> (f64, f64, f64) {
+    let at = |ox: i32, oy: i32| hood[((oy + 1) * 3 + ox + 1) as usize];
+    let cxx = at(-1, 0) - 2.0 * c0 + at(1, 0);
+    let cyy = at(0, -1) - 2.0 * c0 + at(0, 1);
+    let mut sum = 0.0;
+    let mut count = 0.0;
+    for (sx, sy) in [(1, 1), (1, -1), (-1, 1), (-1, -1)] {
+        sum += (sx * sy) as f64 * (at(sx, sy) - at(sx, 0) - at(0, sy) + c0);
+        count += 1.0;
+    }
+    (cxx, cyy, sum / count)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -788,5 +1106,147 @@ mod tests {
         assert!(r.ambiguity.all_ambiguous);
         assert!(r.weak_match);
         assert!(!r.out_of_range);
+    }
+
+    /// Bitwise view of a result: `Debug` prints every f64 in shortest
+    /// round-trip form (and -0.0 apart from 0.0), so equal strings mean
+    /// identical bits.
+    fn bits(r: &MatchResult) -> String {
+        format!("{r:?}")
+    }
+
+    /// A frame with `levels` grey levels (few levels make ties and flat
+    /// surfaces, which exercise the tie-breaks), textured or an edge.
+    fn frame(seed: u64, size: u32, levels: u32, edge: bool) -> image::GrayImage {
+        let mut img = if edge {
+            super::super::synth::straight_edge_frame(
+                size,
+                size,
+                seed as f64 * 0.37,
+                60.0,
+                120.0,
+                1.5,
+            )
+        } else {
+            super::super::synth::textured_frame(size, size, seed)
+        };
+        let mut rng = crate::rng::SplitMix64::new(seed ^ 0x5eed);
+        super::super::synth::add_gaussian_noise(&mut img, 2.0, &mut rng);
+        let step = 256 / levels;
+        for px in img.pixels_mut() {
+            px.0[0] = (px.0[0] as u32 / step * step) as u8;
+        }
+        img
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig {
+            cases: 256,
+            ..proptest::prelude::ProptestConfig::default()
+        })]
+
+        /// The fast searches (and the full search with the
+        /// specialised analysis) give exactly the original results: motion,
+        /// every f64 of the analysis, the evaluation count and the cost
+        /// surface, for every kernel, block size and range.
+        #[test]
+        fn fast_searches_equal_the_reference(
+            seed in 0u64..1_000_000,
+            n in proptest::sample::select(vec![16usize, 16, 16, 8, 5]),
+            p in 1usize..=8,
+            levels in proptest::sample::select(vec![2u32, 4, 256]),
+            edge in proptest::bool::ANY,
+            kernel in 0usize..4,
+            shift in (-10i32..=10, -10i32..=10),
+        ) {
+            let kernels = Kernel::available();
+            let kernel = kernels[kernel % kernels.len()];
+            let params = MatchParams { block_size_px: n, search_range_px: p, ..MatchParams::default() };
+            let size = 64u32;
+            let img = frame(seed, size, levels, edge);
+            let view = GrayView::from_image(&img).unwrap();
+            let w = params.window_size_px();
+            let (bx, by) = (24usize, 24usize);
+            let wx = (bx as i32 - p as i32 - shift.0).clamp(0, size as i32 - w as i32) as usize;
+            let wy = (by as i32 - p as i32 - shift.1).clamp(0, size as i32 - w as i32) as usize;
+            let block = view.sub_view(bx, by, n, n).unwrap();
+            let window = view.sub_view(wx, wy, w, w).unwrap();
+            let mut fast = Matcher::with_kernel(params, kernel).unwrap();
+            let mut slow = Matcher::with_kernel(params, kernel).unwrap();
+
+            let a = fast.three_step_search(&block, &window).unwrap();
+            let b = slow.three_step_search_reference(&block, &window).unwrap();
+            proptest::prop_assert_eq!(bits(&a), bits(&b));
+            proptest::prop_assert_eq!(fast.cost_surface().raw().to_vec(), slow.cost_surface().raw().to_vec());
+
+            let a = fast.diamond_search(&block, &window).unwrap();
+            let b = slow.diamond_search_reference(&block, &window).unwrap();
+            proptest::prop_assert_eq!(bits(&a), bits(&b));
+            proptest::prop_assert_eq!(fast.cost_surface().raw().to_vec(), slow.cost_surface().raw().to_vec());
+
+            // Full search: the specialised analysis against the general one.
+            let a = fast.full_search(&block, &window).unwrap();
+            slow.check(&block, &window).unwrap();
+            slow.fill_surface(&block, &window);
+            let best = slow.argmin_full();
+            let b = slow.analyse(SearchMethod::Full, best, &block, &window, Path::Reference);
+            proptest::prop_assert_eq!(bits(&a), bits(&b));
+        }
+
+        /// The specialised neighbourhood analysis is bit-identical to the
+        /// general functions in `analysis` on arbitrary complete
+        /// neighbourhoods (including a centre above its neighbours, zeros and
+        /// repeated values).
+        #[test]
+        fn full_hood_analysis_equals_the_general_one(
+            hood in proptest::array::uniform9(proptest::prop_oneof![
+                0.0f64..300.0,
+                proptest::sample::select(vec![0.0f64, 1.0, 2.5, 1e-300]),
+            ]),
+        ) {
+            let c0 = hood[4];
+            let at = |ox: i32, oy: i32| Some(hood[((oy + 1) * 3 + ox + 1) as usize]);
+            let inv = full_hood_cone_normal_matrix().try_inverse().unwrap();
+            let (w0, s0, d0) = analysis::cone_fit(c0, &at);
+            let (w1, s1, d1) = cone_fit_full_hood(c0, &hood, &inv);
+            proptest::prop_assert_eq!(
+                [w0, s0, d0.x, d0.y].map(f64::to_bits),
+                [w1, s1, d1.x, d1.y].map(f64::to_bits)
+            );
+            let (a0, b0, c0_) = analysis::local_curvature(c0, &at);
+            let (a1, b1, c1) = local_curvature_full_hood(c0, &hood);
+            proptest::prop_assert_eq!([a0, b0, c0_].map(f64::to_bits), [a1, b1, c1].map(f64::to_bits));
+        }
+
+        /// The single-candidate SAD that `with_sad16` hands to the fast
+        /// searches equals the scalar reference for every kernel, at every
+        /// offset of a strided window (and beyond it, where it falls back).
+        #[test]
+        fn inlined_sads_equal_scalar(seed in 0u64..1_000_000) {
+            struct Collect<'a>(&'a [(usize, usize)]);
+            impl SadUser for Collect<'_> {
+                type Out = Vec<u32>;
+                #[inline(always)]
+                fn run(self, mut sad: impl FnMut(usize, usize) -> u32) -> Vec<u32> {
+                    self.0.iter().map(|&(ox, oy)| sad(ox, oy)).collect()
+                }
+            }
+            let img = frame(seed, 64, 256, false);
+            let view = GrayView::from_image(&img).unwrap();
+            let block = view.sub_view(5, 9, 16, 16).unwrap();
+            let window = view.sub_view(20, 17, 28, 28).unwrap();
+            let mut packed = [0u8; 256];
+            sad::pack_block16(&block, &mut packed);
+            let offsets: Vec<(usize, usize)> =
+                (0..=12).flat_map(|oy| (0..=12).map(move |ox| (ox, oy))).collect();
+            let expected: Vec<u32> = offsets
+                .iter()
+                .map(|&(ox, oy)| sad::sad_scalar(&block, &window, 16, ox, oy))
+                .collect();
+            for kernel in Kernel::available() {
+                let got = sad::with_sad16(kernel, &packed, &block, &window, Collect(&offsets));
+                proptest::prop_assert_eq!(&got, &expected, "{}", kernel.name());
+            }
+        }
     }
 }

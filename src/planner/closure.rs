@@ -46,7 +46,7 @@
 //!
 //! Both are exact in real arithmetic and cost a few hundred flops; no LP.
 
-use nalgebra::Vector2;
+use nalgebra::{Vector2, Vector3};
 
 use super::contact::{PreparedContact, cross2};
 
@@ -417,40 +417,189 @@ pub fn ponce_faverjon_literal(c: &[PreparedContact; 3]) -> bool {
 }
 
 /// Method (b): the six primitive wrenches positively span R³.
+///
+/// The verdict is a conjunction over the 15 pair planes (each plane spanned
+/// by two generators must have generators strictly on both sides), so the
+/// planes may be tested in any order. They go in groups of four, most
+/// discriminating first: the three planes of one contact's cone edges (and
+/// one more) reject 94 % of the failing triples of the planner bench's pool
+/// alone. With AVX the four planes of a group are the four lanes of one
+/// register (one comparison per group decides); every plane's normal,
+/// tolerance and side tests are computed with the same operations as the
+/// scalar form, so the verdict is identical (tests compare with the
+/// original lexicographic scalar loop).
 #[inline]
 pub fn force_closure_wrench(c: &[PreparedContact; 3]) -> bool {
-    let w = [
+    #[cfg(target_arch = "x86_64")]
+    if is_x86_feature_detected!("avx") {
+        // SAFETY: AVX was detected just above (the result is cached).
+        return unsafe { wrench_avx(c) };
+    }
+    force_closure_wrench_scalar(c)
+}
+
+/// The generators in the order the pair planes refer to them.
+#[inline(always)]
+fn generators(c: &[PreparedContact; 3]) -> [Vector3<f64>; 6] {
+    [
         c[0].wrench_cw,
         c[0].wrench_ccw,
         c[1].wrench_cw,
         c[1].wrench_ccw,
         c[2].wrench_cw,
         c[2].wrench_ccw,
-    ];
-    let mut spans_a_plane = false;
-    for a in 0..6 {
-        for b in (a + 1)..6 {
-            let n = w[a].cross(&w[b]);
-            let nn = n.norm_squared();
-            if nn <= 1e-24 {
-                continue; // parallel generators span no plane
-            }
-            spans_a_plane = true;
-            let tol = WRENCH_TOL * nn.sqrt();
-            let mut pos = false;
-            let mut neg = false;
-            for (k, wk) in w.iter().enumerate() {
-                if k == a || k == b {
-                    continue;
-                }
-                let s = n.dot(wk);
-                pos |= s > tol;
-                neg |= s < -tol;
-            }
-            if !(pos && neg) {
-                return false; // a supporting plane through the origin
-            }
+    ]
+}
+
+/// The 15 pair planes in four groups of four (the last lane of the last
+/// group repeats a plane), most often supporting first: (0,1), (2,3), (4,5)
+/// are the cone-edge planes of the three contacts. Ordered greedily by how
+/// many not yet rejected triples of the planner bench's pool each rejects.
+const PAIR_GROUPS: [[(usize, usize); 4]; 4] = [
+    [(0, 1), (2, 3), (4, 5), (0, 4)],
+    [(1, 5), (0, 5), (1, 4), (0, 2)],
+    [(0, 3), (1, 2), (1, 3), (2, 4)],
+    [(2, 5), (3, 4), (3, 5), (3, 5)],
+];
+
+/// Whether plane (a, b) passes: degenerate (parallel generators, skipped) or
+/// with generators strictly on both sides. `None` when degenerate.
+#[inline(always)]
+fn pair_plane_passes(w: &[Vector3<f64>; 6], a: usize, b: usize) -> Option<bool> {
+    let n = w[a].cross(&w[b]);
+    let nn = n.norm_squared();
+    if nn <= 1e-24 {
+        return None; // parallel generators span no plane
+    }
+    let tol = WRENCH_TOL * nn.sqrt();
+    let mut pos = false;
+    let mut neg = false;
+    for (k, wk) in w.iter().enumerate() {
+        if k == a || k == b {
+            continue;
         }
+        let s = n.dot(wk);
+        pos |= s > tol;
+        neg |= s < -tol;
+    }
+    Some(pos && neg)
+}
+
+/// [`force_closure_wrench`] without SIMD: the planes one at a time, in the
+/// order of [`PAIR_GROUPS`].
+fn force_closure_wrench_scalar(c: &[PreparedContact; 3]) -> bool {
+    let w = generators(c);
+    let mut spans_a_plane = false;
+    for &(a, b) in PAIR_GROUPS.iter().flatten() {
+        match pair_plane_passes(&w, a, b) {
+            None => {}
+            Some(true) => spans_a_plane = true,
+            Some(false) => return false, // a supporting plane through the origin
+        }
+    }
+    spans_a_plane
+}
+
+/// `KEEP[g][k]`, lane i: all ones unless generator k spans plane
+/// `PAIR_GROUPS[g][i]` (its own side test is skipped).
+#[cfg(target_arch = "x86_64")]
+const KEEP: [[[u64; 4]; 6]; 4] = {
+    let mut keep = [[[0u64; 4]; 6]; 4];
+    let mut g = 0;
+    while g < 4 {
+        let mut k = 0;
+        while k < 6 {
+            let mut i = 0;
+            while i < 4 {
+                let (a, b) = PAIR_GROUPS[g][i];
+                if k != a && k != b {
+                    keep[g][k][i] = u64::MAX;
+                }
+                i += 1;
+            }
+            k += 1;
+        }
+        g += 1;
+    }
+    keep
+};
+
+/// [`force_closure_wrench`] with AVX: lane i of group g is plane
+/// `PAIR_GROUPS[g][i]`. Per lane the cross product, |n|², tolerance and dot
+/// products are nalgebra's scalar expressions (same operations, same
+/// order). Instead of OR-ing `s > tol` over the other generators, it takes
+/// the maximum of their `s` and compares once: the same verdict, since
+/// `max` selects exactly, `vmaxpd(s, acc)` drops a NaN `s` (which the
+/// comparison would have rejected), and the skipped generators and the
+/// start value are +0, which never exceeds `tol` (≥ +0 or NaN); likewise the
+/// minimum against `-tol`.
+///
+/// # Safety
+/// AVX must be available.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn wrench_avx(c: &[PreparedContact; 3]) -> bool {
+    use std::arch::x86_64::*;
+    let w = generators(c);
+    let wx: [__m256d; 6] = std::array::from_fn(|k| _mm256_set1_pd(w[k].x));
+    let wy: [__m256d; 6] = std::array::from_fn(|k| _mm256_set1_pd(w[k].y));
+    let wz: [__m256d; 6] = std::array::from_fn(|k| _mm256_set1_pd(w[k].z));
+    let lanes = |g: usize, f: fn(&Vector3<f64>) -> f64, first: bool| {
+        let at = |i: usize| {
+            let (a, b) = PAIR_GROUPS[g][i];
+            f(&w[if first { a } else { b }])
+        };
+        _mm256_set_pd(at(3), at(2), at(1), at(0))
+    };
+    let zero = _mm256_setzero_pd();
+    let mut spans_a_plane = false;
+    for (g, keep) in KEEP.iter().enumerate() {
+        let (ax, ay, az) = (
+            lanes(g, |v| v.x, true),
+            lanes(g, |v| v.y, true),
+            lanes(g, |v| v.z, true),
+        );
+        let (bx, by, bz) = (
+            lanes(g, |v| v.x, false),
+            lanes(g, |v| v.y, false),
+            lanes(g, |v| v.z, false),
+        );
+        // n = a × b as nalgebra forms it.
+        let nx = _mm256_sub_pd(_mm256_mul_pd(ay, bz), _mm256_mul_pd(az, by));
+        let ny = _mm256_sub_pd(_mm256_mul_pd(az, bx), _mm256_mul_pd(ax, bz));
+        let nz = _mm256_sub_pd(_mm256_mul_pd(ax, by), _mm256_mul_pd(ay, bx));
+        // norm_squared: 0 + ((x² + y²) + z²); adding +0 to a sum of squares
+        // (≥ +0 or NaN) changes nothing, so it is left out.
+        let nn = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(nx, nx), _mm256_mul_pd(ny, ny)),
+            _mm256_mul_pd(nz, nz),
+        );
+        // `!(nn <= 1e-24)`: NaN counts as spanning, as in the scalar form.
+        let live = _mm256_cmp_pd::<_CMP_NLE_UQ>(nn, _mm256_set1_pd(1e-24));
+        let tol = _mm256_mul_pd(_mm256_set1_pd(WRENCH_TOL), _mm256_sqrt_pd(nn));
+        let neg_tol = _mm256_xor_pd(tol, _mm256_set1_pd(-0.0));
+        let (mut hi, mut lo) = (zero, zero);
+        for k in 0..6 {
+            let s = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(nx, wx[k]), _mm256_mul_pd(ny, wy[k])),
+                _mm256_mul_pd(nz, wz[k]),
+            );
+            // SAFETY: `keep[k]` is four u64, the 32 bytes loaded.
+            let keep = unsafe { _mm256_loadu_pd(keep[k].as_ptr().cast()) };
+            let s = _mm256_and_pd(s, keep);
+            hi = _mm256_max_pd(s, hi);
+            lo = _mm256_min_pd(s, lo);
+        }
+        let both_sides = _mm256_and_pd(
+            _mm256_cmp_pd::<_CMP_GT_OQ>(hi, tol),
+            _mm256_cmp_pd::<_CMP_LT_OQ>(lo, neg_tol),
+        );
+        // A spanning plane with no generator strictly on one side supports
+        // the cone: not force closure.
+        if _mm256_movemask_pd(_mm256_andnot_pd(both_sides, live)) != 0 {
+            return false;
+        }
+        spans_a_plane |= _mm256_movemask_pd(live) != 0;
     }
     spans_a_plane
 }
@@ -466,4 +615,134 @@ pub fn cones_may_span(theta_sorted: [f64; 3], alpha_rad: f64) -> bool {
     let g = std::f64::consts::PI + 2.0 * alpha_rad + 1e-9;
     let [a, b, c] = theta_sorted;
     b - a < g && c - b < g && std::f64::consts::TAU - (c - a) < g
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::testkit::{
+        random_boundary_contact, random_convex_polygon, random_star_polygon,
+    };
+    use crate::rng::SplitMix64;
+    use proptest::prelude::*;
+
+    /// `force_closure_wrench` as first implemented (the planes in
+    /// lexicographic order, scalar): the reference the fast forms must match.
+    fn wrench_reference(c: &[PreparedContact; 3]) -> bool {
+        let w = generators(c);
+        let mut spans_a_plane = false;
+        for a in 0..6 {
+            for b in (a + 1)..6 {
+                let n = w[a].cross(&w[b]);
+                let nn = n.norm_squared();
+                if nn <= 1e-24 {
+                    continue;
+                }
+                spans_a_plane = true;
+                let tol = WRENCH_TOL * nn.sqrt();
+                let mut pos = false;
+                let mut neg = false;
+                for (k, wk) in w.iter().enumerate() {
+                    if k == a || k == b {
+                        continue;
+                    }
+                    let s = n.dot(wk);
+                    pos |= s > tol;
+                    neg |= s < -tol;
+                }
+                if !(pos && neg) {
+                    return false;
+                }
+            }
+        }
+        spans_a_plane
+    }
+
+    /// Every form the dispatcher may take agrees with the reference.
+    fn assert_all_agree(t: &[PreparedContact; 3]) -> Result<(), TestCaseError> {
+        let expected = wrench_reference(t);
+        prop_assert_eq!(force_closure_wrench(t), expected);
+        prop_assert_eq!(force_closure_wrench_scalar(t), expected);
+        #[cfg(target_arch = "x86_64")]
+        if is_x86_feature_detected!("avx") {
+            // SAFETY: AVX detected just above.
+            prop_assert_eq!(unsafe { wrench_avx(t) }, expected);
+        }
+        Ok(())
+    }
+
+    /// A contact whose primitive wrenches are arbitrary vectors.
+    fn with_wrenches(cw: Vector3<f64>, ccw: Vector3<f64>) -> PreparedContact {
+        let z = Vector2::zeros();
+        PreparedContact {
+            p: z,
+            normal: z,
+            edge_cw: z,
+            edge_ccw: z,
+            wrench_cw: cw,
+            wrench_ccw: ccw,
+            normal_angle_rad: 0.0,
+        }
+    }
+
+    fn component() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            4 => -2.0f64..2.0,
+            1 => prop::sample::select(vec![0.0, -0.0, 1.0, -1.0, 0.5, 1e-13, f64::NAN]),
+        ]
+    }
+
+    fn vector() -> impl Strategy<Value = Vector3<f64>> {
+        (component(), component(), component()).prop_map(|(x, y, z)| Vector3::new(x, y, z))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 4096, ..ProptestConfig::default() })]
+
+        /// Triples on random polygons, as the planner and its bench make
+        /// them (about a quarter are force closure).
+        #[test]
+        fn wrench_test_matches_the_reference_on_polygon_contacts(seed in any::<u64>()) {
+            let mut rng = SplitMix64::new(seed);
+            let nv = rng.below(9);
+            let poly = if rng.below(2) == 0 {
+                random_convex_polygon(&mut rng, 3 + nv, 0.05)
+            } else {
+                random_star_polygon(&mut rng, 4 + nv, 0.05, 0.3)
+            };
+            let (com, rho) = (poly.centroid(), poly.radius_about_centroid_m());
+            let alpha = rng.uniform(0.0, 60.0).to_radians();
+            let t = [0, 1, 2].map(|_| {
+                let c = random_boundary_contact(&mut rng, &poly, 1e-3).1;
+                PreparedContact::with_alpha(&c, com, rho, alpha)
+            });
+            assert_all_agree(&t)?;
+            // The same contacts repeated or swapped (parallel generators,
+            // coplanar sets: the degenerate and tolerance branches).
+            assert_all_agree(&[t[0], t[0], t[1]])?;
+            assert_all_agree(&[t[2], t[1], t[0]])?;
+        }
+
+        /// Arbitrary generators: zeros, signed zeros, parallel and nearly
+        /// coplanar sets, NaN.
+        #[test]
+        fn wrench_test_matches_the_reference_on_arbitrary_generators(
+            v in prop::array::uniform6(vector()),
+            scale in prop::sample::select(vec![1.0f64, 1e-7, 1e6]),
+            copies in prop::array::uniform6(0usize..6),
+            copy in any::<bool>(),
+        ) {
+            let mut v = v.map(|x| x * scale);
+            if copy {
+                // Repeat or negate generators: degenerate planes.
+                for (i, &j) in copies.iter().enumerate().skip(1) {
+                    if j < i {
+                        v[i] = if j % 2 == 0 { v[j] } else { -v[j] * 0.5 };
+                    }
+                }
+            }
+            let t = [0, 1, 2].map(|i| with_wrenches(v[2 * i], v[2 * i + 1]));
+            assert_all_agree(&t)?;
+        }
+    }
 }
