@@ -589,16 +589,14 @@ fn render(variant: Variant, ranges: &[AcceptedRange]) -> String {
          # their comment says.\n\n",
     );
     let optional = |key: &str| OPTIONAL.iter().find(|(k, _)| *k == key).map(|(_, v)| *v);
-    let top_optional = |out: &mut String, prefix: &str, key: &str| {
+    let top_optional = |out: &mut String, prefix: &str, key: &str, commented: bool| {
         let p = join(prefix, key);
-        if let Some(v) = optional(&p)
-            && !(variant == Variant::Density && prefix == "grasp")
-        {
-            entry(out, &p, key, v, !live, ranges);
+        if let Some(v) = optional(&p) {
+            entry(out, &p, key, v, commented, ranges);
         }
     };
-    top_optional(&mut out, "", "name");
-    top_optional(&mut out, "", "group");
+    top_optional(&mut out, "", "name", !live);
+    top_optional(&mut out, "", "group", !live);
     entry(&mut out, "seed", "seed", "0", false, ranges);
 
     out.push('\n');
@@ -644,7 +642,7 @@ fn render(variant: Variant, ranges: &[AcceptedRange]) -> String {
         !density,
         ranges,
     );
-    top_optional(&mut out, "object", "friction");
+    top_optional(&mut out, "object", "friction", !live);
 
     out.push('\n');
     section(&mut out, "hand");
@@ -678,28 +676,15 @@ fn render(variant: Variant, ranges: &[AcceptedRange]) -> String {
         write_table(&mut out, name, &table, variant, ranges);
     }
 
+    // A density changes nothing the grasp needs: its variant leaves the grasp out.
+    let grasp_live = variant == Variant::AllOptional;
     out.push('\n');
-    let _ = writeln!(
-        out,
-        "{}",
-        if live && variant != Variant::Density {
-            "[grasp]"
-        } else {
-            "# [grasp]"
-        }
-    );
+    let _ = writeln!(out, "{}[grasp]", if grasp_live { "" } else { "# " });
     for line in wrap(doc("grasp"), 86) {
         let _ = writeln!(out, "# {line}");
     }
-    if variant != Variant::Density {
-        top_optional(&mut out, "grasp", "contacts");
-        top_optional(&mut out, "grasp", "forces_n");
-    } else {
-        for key in ["contacts", "forces_n"] {
-            let p = join("grasp", key);
-            entry(&mut out, &p, key, optional(&p).unwrap_or(""), true, ranges);
-        }
-    }
+    top_optional(&mut out, "grasp", "contacts", !grasp_live);
+    top_optional(&mut out, "grasp", "forces_n", !grasp_live);
     out
 }
 
