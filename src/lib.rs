@@ -22,6 +22,7 @@ pub mod planner;
 pub mod record;
 pub mod report;
 pub mod rng;
+pub mod runs;
 pub mod stats;
 pub mod strict;
 pub mod tactile;

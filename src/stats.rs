@@ -3,9 +3,98 @@
 
 use std::collections::BTreeMap;
 
-use serde::{Serialize, Serializer};
+use serde::{Deserialize, Serialize, Serializer};
 
 use crate::trial::{BatchEntry, Cause, GraspOrigin, LoopMode};
+
+/// What the summaries need of one trial, and nothing more (a few dozen bytes against a
+/// result's kilobytes): a batch keeps one per trial, not the results, so its memory does
+/// not grow with the results' size. The batch journal stores it beside each result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialDigest {
+    /// Scene name.
+    pub scene: String,
+    /// The trial's seed.
+    pub seed: u64,
+    /// Open or closed loop.
+    pub loop_mode: LoopMode,
+    /// The outcome's cause; `None` for a trial that could not run.
+    pub cause: Option<Cause>,
+    /// Whether the grasp held.
+    pub held: bool,
+    /// The planned grasp's prediction (`predict_hold`), when the planner chose the grasp.
+    pub predicted_hold: Option<bool>,
+    /// The prediction at the squeeze, when the trial got that far.
+    pub squeeze_predicted_hold: Option<bool>,
+    /// Per finger that touched: |tangential error| before and after the correction, mm
+    /// (`null` in JSON for a non-finite value).
+    #[serde(with = "finite_pairs")]
+    pub tangential_mm: Vec<[f64; 2]>,
+    /// The object's push before the squeeze (mm, degrees), when measured.
+    pub object_pushed: Option<[f64; 2]>,
+}
+
+impl TrialDigest {
+    /// The digest of one batch entry.
+    pub fn of(entry: &BatchEntry) -> Self {
+        match entry {
+            BatchEntry::Ran(r) => TrialDigest {
+                scene: r.scene.clone(),
+                seed: r.seed,
+                loop_mode: r.loop_mode,
+                cause: Some(r.hold.cause),
+                held: r.hold.held,
+                predicted_hold: match &r.grasp {
+                    GraspOrigin::Planner { predicted_hold, .. } => Some(*predicted_hold),
+                    _ => None,
+                },
+                squeeze_predicted_hold: r.hold.squeeze_prediction.map(|p| p.held),
+                tangential_mm: r
+                    .positioning
+                    .iter()
+                    .map(|p| [p.tangential_before_mm(), p.tangential_after_mm()])
+                    .collect(),
+                object_pushed: r.object_pushed,
+            },
+            BatchEntry::Failed {
+                scene,
+                seed,
+                loop_mode,
+                ..
+            } => TrialDigest {
+                scene: scene.clone(),
+                seed: *seed,
+                loop_mode: *loop_mode,
+                cause: None,
+                held: false,
+                predicted_hold: None,
+                squeeze_predicted_hold: None,
+                tangential_mm: Vec::new(),
+                object_pushed: None,
+            },
+        }
+    }
+}
+
+/// `[f64; 2]` lists with non-finite values as `null` (JSON has no NaN), read back as NaN.
+mod finite_pairs {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[[f64; 2]], s: S) -> Result<S::Ok, S::Error> {
+        let f = |x: f64| x.is_finite().then_some(x);
+        v.iter()
+            .map(|p| [f(p[0]), f(p[1])])
+            .collect::<Vec<_>>()
+            .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f64; 2]>, D::Error> {
+        let v = Vec::<[Option<f64>; 2]>::deserialize(d)?;
+        Ok(v.into_iter()
+            .map(|p| p.map(|x| x.unwrap_or(f64::NAN)))
+            .collect())
+    }
+}
 
 /// How many trials ended with each cause, and how many could not run.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -249,7 +338,7 @@ pub fn mcnemar_exact_one_sided(b: usize, c: usize) -> f64 {
         .min(1.0)
 }
 
-fn summarise_mode(mode: LoopMode, entries: &[&BatchEntry]) -> ModeSummary {
+fn summarise_mode(mode: LoopMode, entries: &[&TrialDigest]) -> ModeSummary {
     let mut causes = CauseCounts::default();
     let mut held = 0;
     let mut confusion = Confusion::default();
@@ -257,27 +346,22 @@ fn summarise_mode(mode: LoopMode, entries: &[&BatchEntry]) -> ModeSummary {
     let (mut before, mut after, mut count) = (0.0, 0.0, 0usize);
     let mut pushed = PushSummary::default();
     for e in entries {
-        match e {
-            BatchEntry::Ran(r) => {
-                held += usize::from(r.hold.held);
-                let planned = match &r.grasp {
-                    GraspOrigin::Planner { predicted_hold, .. } => Some(*predicted_hold),
-                    _ => None,
-                };
-                confusion.add(planned, r.hold.held);
-                confusion_at_squeeze.add(r.hold.squeeze_prediction.map(|p| p.held), r.hold.held);
-                for p in &r.positioning {
-                    before += p.tangential_before_mm();
-                    after += p.tangential_after_mm();
-                    count += 1;
-                }
-                if let Some(p) = r.object_pushed {
-                    pushed.add(p);
-                }
-                causes.add(r.hold.cause);
-            }
-            BatchEntry::Failed { .. } => causes.errors += 1,
+        let Some(cause) = e.cause else {
+            causes.errors += 1;
+            continue;
+        };
+        held += usize::from(e.held);
+        confusion.add(e.predicted_hold, e.held);
+        confusion_at_squeeze.add(e.squeeze_predicted_hold, e.held);
+        for p in &e.tangential_mm {
+            before += p[0];
+            after += p[1];
+            count += 1;
         }
+        if let Some(p) = e.object_pushed {
+            pushed.add(p);
+        }
+        causes.add(cause);
     }
     let n = entries.len();
     let mean = |x: f64| {
@@ -310,18 +394,27 @@ pub fn summarise(entries: &[BatchEntry]) -> BatchSummary {
 /// [`summarise`] with the scenes gathered into groups by `group_of` (scene name → group
 /// label, e.g. the corpus family a scene's `group` key names).
 pub fn summarise_by(entries: &[BatchEntry], group_of: impl Fn(&str) -> String) -> BatchSummary {
-    let all: Vec<&BatchEntry> = entries.iter().collect();
+    let digests: Vec<TrialDigest> = entries.iter().map(TrialDigest::of).collect();
+    summarise_digests(&digests, group_of)
+}
+
+/// [`summarise_by`] over the trials' digests (what a batch keeps of each trial).
+pub fn summarise_digests(
+    entries: &[TrialDigest],
+    group_of: impl Fn(&str) -> String,
+) -> BatchSummary {
+    let all: Vec<&TrialDigest> = entries.iter().collect();
     let (modes, comparison) = summarise_modes(&all);
-    let mut by_group: BTreeMap<String, Vec<&BatchEntry>> = BTreeMap::new();
+    let mut by_group: BTreeMap<String, Vec<&TrialDigest>> = BTreeMap::new();
     for e in entries {
-        by_group.entry(group_of(e.scene())).or_default().push(e);
+        by_group.entry(group_of(&e.scene)).or_default().push(e);
     }
     let groups = by_group
         .into_iter()
         .map(|(group, of)| {
             let scenes = of
                 .iter()
-                .map(|e| e.scene())
+                .map(|e| e.scene.as_str())
                 .collect::<std::collections::BTreeSet<_>>()
                 .len();
             let (modes, comparison) = summarise_modes(&of);
@@ -341,13 +434,13 @@ pub fn summarise_by(entries: &[BatchEntry], group_of: impl Fn(&str) -> String) -
     }
 }
 
-fn summarise_modes(entries: &[&BatchEntry]) -> (Vec<ModeSummary>, Option<Comparison>) {
+fn summarise_modes(entries: &[&TrialDigest]) -> (Vec<ModeSummary>, Option<Comparison>) {
     let mut modes = Vec::new();
     for mode in [LoopMode::Open, LoopMode::Closed] {
-        let of: Vec<&BatchEntry> = entries
+        let of: Vec<&TrialDigest> = entries
             .iter()
             .copied()
-            .filter(|e| e.loop_mode() == mode)
+            .filter(|e| e.loop_mode == mode)
             .collect();
         if !of.is_empty() {
             modes.push(summarise_mode(mode, &of));
@@ -356,11 +449,11 @@ fn summarise_modes(entries: &[&BatchEntry]) -> (Vec<ModeSummary>, Option<Compari
     let comparison = (modes.len() == 2).then(|| {
         let (o, c) = (&modes[0], &modes[1]);
         let (z, p) = two_proportion_z(o.held, o.trials, c.held, c.trials);
-        let held_by_seed = |mode: LoopMode| -> BTreeMap<(String, u64), bool> {
+        let held_by_seed = |mode: LoopMode| -> BTreeMap<(&str, u64), bool> {
             entries
                 .iter()
-                .filter(|e| e.loop_mode() == mode)
-                .map(|e| ((e.scene().to_string(), e.seed()), e.held()))
+                .filter(|e| e.loop_mode == mode)
+                .map(|e| ((e.scene.as_str(), e.seed), e.held))
                 .collect()
         };
         let (open, closed) = (held_by_seed(LoopMode::Open), held_by_seed(LoopMode::Closed));
@@ -459,31 +552,11 @@ pub struct SweepSummary {
     pub summary: BatchSummary,
 }
 
-/// A sweep's entries split by σ, in the order of `sigmas_mm`: `entries[k]` is the result of
-/// `jobs[k]`, and each goes to its job's σ (not to its position).
-pub fn entries_by_sigma(
-    jobs: &[crate::trial::SweepJob],
-    entries: &[BatchEntry],
-    sigmas_mm: &[f64],
-) -> Vec<Vec<BatchEntry>> {
-    sigmas_mm
-        .iter()
-        .map(|&sigma| {
-            jobs.iter()
-                .zip(entries)
-                .filter(|(j, _)| j.finger_sigma_mm == sigma)
-                .map(|(_, e)| e.clone())
-                .collect()
-        })
-        .collect()
-}
-
-/// The summaries of a sweep, one per σ: `by_sigma[k]` the entries of `sigmas_mm[k]`
-/// ([`entries_by_sigma`]), the scenes gathered into groups by `group_of` as
-/// [`summarise_by`] does.
+/// The summaries of a sweep, one per σ: `by_sigma[k]` the digests of the trials at
+/// `sigmas_mm[k]`, the scenes gathered into groups by `group_of` as [`summarise_by`] does.
 pub fn sweep_summaries(
     sigmas_mm: &[f64],
-    by_sigma: &[Vec<BatchEntry>],
+    by_sigma: &[Vec<TrialDigest>],
     group_of: impl Fn(&str) -> String,
 ) -> Vec<SweepSummary> {
     sigmas_mm
@@ -491,7 +564,7 @@ pub fn sweep_summaries(
         .zip(by_sigma)
         .map(|(&sigma, of)| SweepSummary {
             finger_sigma_mm: sigma,
-            summary: summarise_by(of, &group_of),
+            summary: summarise_digests(of, &group_of),
         })
         .collect()
 }

@@ -10,14 +10,24 @@ use crate::trial::{BatchEntry, GraspOrigin};
 /// fraction of the protocol's disturbances held, and how far the object was pushed
 /// before the squeeze. Finger lists are `;`-separated f1;f2;f3.
 pub fn trials_csv(entries: &[BatchEntry]) -> String {
-    let mut s = String::from(
-        "scene,seed,object,loop,grasp,contacts_mm,predicted_hold,error_before_mm,error_after_mm,\
-         correction_mm,motion_px,held,cause,max_drift_mm,max_drift_deg,contact_force_n,\
-         min_held_fraction,object_pushed_mm,object_pushed_deg,squeeze_predicted_hold,\
-         squeeze_predicted_drift_mm,error\n",
-    );
-    let join = |v: Vec<String>| v.join(";");
+    let mut s = String::from(TRIALS_CSV_HEADER);
     for e in entries {
+        s.push_str(&trials_csv_row(e));
+    }
+    s
+}
+
+/// The header line of `trials.csv`, with its newline.
+pub const TRIALS_CSV_HEADER: &str = "scene,seed,object,loop,grasp,contacts_mm,predicted_hold,\
+     error_before_mm,error_after_mm,correction_mm,motion_px,held,cause,max_drift_mm,\
+     max_drift_deg,contact_force_n,min_held_fraction,object_pushed_mm,object_pushed_deg,\
+     squeeze_predicted_hold,squeeze_predicted_drift_mm,error\n";
+
+/// The `trials.csv` line of one trial, with its newline (see [`trials_csv`]).
+pub fn trials_csv_row(e: &BatchEntry) -> String {
+    let mut s = String::new();
+    let join = |v: Vec<String>| v.join(";");
+    {
         match e {
             BatchEntry::Ran(r) => {
                 let h = &r.hold;

@@ -61,7 +61,7 @@ use thiserror::Error;
 mod csv;
 
 pub use crate::stats::SweepPoint;
-pub use csv::trials_csv;
+pub use csv::{TRIALS_CSV_HEADER, trials_csv, trials_csv_row};
 
 use crate::model::Model;
 use crate::trial::{Disturbance, TrialResult};
@@ -101,25 +101,32 @@ pub enum ReportError {
     },
 }
 
-#[derive(Serialize)]
-struct SceneRef {
-    name: String,
-    path: String,
+/// A scene as result files name it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SceneRef {
+    /// The scene's name.
+    pub name: String,
+    /// The scene file, as given.
+    pub path: String,
     /// What loading the object changed (holes ignored, collider simplified); absent when
     /// nothing.
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    object_notes: Vec<String>,
+    pub object_notes: Vec<String>,
+}
+
+impl SceneRef {
+    /// How result files name `model`.
+    pub fn of(model: &Model) -> Self {
+        SceneRef {
+            name: model.name.clone(),
+            path: model.scene_path.display().to_string(),
+            object_notes: model.object.asset.notes.clone(),
+        }
+    }
 }
 
 fn scene_refs(models: &[&Model]) -> Vec<SceneRef> {
-    models
-        .iter()
-        .map(|m| SceneRef {
-            name: m.name.clone(),
-            path: m.scene_path.display().to_string(),
-            object_notes: m.object.asset.notes.clone(),
-        })
-        .collect()
+    models.iter().map(|m| SceneRef::of(m)).collect()
 }
 
 #[derive(Serialize)]
@@ -314,13 +321,13 @@ pub fn trial_summary(r: &TrialResult) -> String {
 }
 
 #[derive(Serialize)]
-struct BatchFile<'a> {
+struct BatchFile<'a, T: Serialize + ?Sized> {
     schema: &'static str,
     crate_version: &'static str,
-    scenes: Vec<SceneRef>,
+    scenes: &'a [SceneRef],
     seed: u64,
     summary: &'a crate::stats::BatchSummary,
-    trials: &'a [crate::trial::BatchEntry],
+    trials: &'a T,
 }
 
 /// Every result file is written to a temporary name and renamed when complete
@@ -339,11 +346,22 @@ fn io_error(path: &Path, cause: std::io::Error) -> ReportError {
 /// Writes pretty JSON of `value` to `path` as it serialises (a batch of many trials never
 /// holds its whole text in memory), through a temporary file.
 fn write_json(path: &Path, value: &impl Serialize) -> Result<(), ReportError> {
+    write_streamed(path, &mut |out| {
+        Ok(serde_json::to_writer_pretty(out, value)?)
+    })
+}
+
+/// Writes `path` through a temporary file as `write` produces it (buffered): a file of
+/// many trials is never held whole in memory.
+fn write_streamed(
+    path: &Path,
+    write: &mut dyn FnMut(&mut dyn std::io::Write) -> Result<(), ReportError>,
+) -> Result<(), ReportError> {
     use std::io::Write as _;
     let file = crate::fsio::AtomicFile::new(path);
     let out = std::fs::File::create(file.temp_path()).map_err(|e| io_error(path, e))?;
     let mut out = std::io::BufWriter::new(out);
-    serde_json::to_writer_pretty(&mut out, value)?;
+    write(&mut out)?;
     out.flush().map_err(|e| io_error(path, e))?;
     drop(out);
     file.commit().map_err(|e| io_error(path, e))
@@ -366,19 +384,43 @@ pub fn write_batch_results(
     entries: &[crate::trial::BatchEntry],
     summary: &crate::stats::BatchSummary,
 ) -> Result<(std::path::PathBuf, std::path::PathBuf), ReportError> {
+    let rows = |out: &mut dyn std::io::Write| -> std::io::Result<()> {
+        for e in entries {
+            out.write_all(trials_csv_row(e).as_bytes())?;
+        }
+        Ok(())
+    };
+    write_batch_files(dir, &scene_refs(models), seed, summary, entries, &rows)
+}
+
+/// [`write_batch_results`] with the trials from elsewhere: `trials` serialises as the
+/// `trials` list (e.g. streamed from a journal), `csv_rows` writes `trials.csv`'s rows in
+/// the same order (the header is written first).
+pub fn write_batch_files<T: Serialize + ?Sized>(
+    dir: &Path,
+    scenes: &[SceneRef],
+    seed: u64,
+    summary: &crate::stats::BatchSummary,
+    trials: &T,
+    csv_rows: &dyn Fn(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> Result<(std::path::PathBuf, std::path::PathBuf), ReportError> {
     create_dir(dir)?;
     let file = BatchFile {
         schema: RESULTS_SCHEMA,
         crate_version: env!("CARGO_PKG_VERSION"),
-        scenes: scene_refs(models),
+        scenes,
         seed,
         summary,
-        trials: entries,
+        trials,
     };
     let json = dir.join("results.json");
     let csv = dir.join("trials.csv");
     write_json(&json, &file)?;
-    write_text(&csv, &trials_csv(entries))?;
+    write_streamed(&csv, &mut |out| {
+        out.write_all(TRIALS_CSV_HEADER.as_bytes())
+            .and_then(|()| csv_rows(out))
+            .map_err(|e| io_error(&csv, e))
+    })?;
     Ok((json, csv))
 }
 
@@ -500,13 +542,14 @@ pub struct SweepFiles {
     pub trials_csv: std::path::PathBuf,
 }
 
-/// Writes a sweep's files into `dir` ([`SweepFiles`]): `summaries` one per σ, `entries`
-/// the trials of each σ in the same order.
+/// Writes a sweep's files into `dir` ([`SweepFiles`]): `summaries` one per σ;
+/// `trial_rows(k, out)` writes the `trials.csv` rows of the trials at `summaries[k]`'s σ,
+/// in order.
 pub fn write_sweep(
     dir: &Path,
     title: &str,
     summaries: &[crate::stats::SweepSummary],
-    entries: &[Vec<crate::trial::BatchEntry>],
+    trial_rows: &dyn Fn(usize, &mut dyn std::io::Write) -> std::io::Result<()>,
 ) -> Result<SweepFiles, ReportError> {
     create_dir(dir)?;
     let points = crate::stats::sweep_points(summaries);
@@ -550,14 +593,21 @@ pub fn write_sweep(
         &serde_json::json!({ "schema": "grasplab.sweep/1", "sweep": summaries }),
     )?;
     // `trials.csv` of each σ, its header once, σ first.
-    let mut trials = format!("finger_sigma_mm,{}", trials_csv(&[]));
-    for (s, of) in summaries.iter().zip(entries) {
-        for line in trials_csv(of).lines().skip(1) {
-            let _ = writeln!(trials, "{},{line}", s.finger_sigma_mm);
-        }
-    }
     let trials_path = dir.join("sweep_trials.csv");
-    write_text(&trials_path, &trials)?;
+    write_streamed(&trials_path, &mut |out| {
+        let mut rows = || -> std::io::Result<()> {
+            write!(out, "finger_sigma_mm,{TRIALS_CSV_HEADER}")?;
+            for (k, s) in summaries.iter().enumerate() {
+                let mut of = Vec::new();
+                trial_rows(k, &mut of)?;
+                for line in String::from_utf8_lossy(&of).lines() {
+                    writeln!(out, "{},{line}", s.finger_sigma_mm)?;
+                }
+            }
+            Ok(())
+        };
+        rows().map_err(|e| io_error(&trials_path, e))
+    })?;
     let all: Vec<SweepPoint> = points
         .iter()
         .filter(|p| p.group.is_none())

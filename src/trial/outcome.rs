@@ -1,11 +1,11 @@
 //! The outcome taxonomy of a grasp trial and the figures reported with it.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::hold_model::SqueezePrediction;
 
 /// Why a trial ended the way it did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Cause {
     /// The object stayed within tolerance through the whole disturbance protocol.

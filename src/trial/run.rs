@@ -1,7 +1,7 @@
 //! One trial of a scene, end to end: camera → vision → plan → approach with this trial's
 //! errors → touch → the tactile correction (closed loop) → squeeze → hold test.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::closed_loop::{
@@ -66,7 +66,7 @@ pub enum GraspOrigin {
 }
 
 /// Whether a trial corrects its fingers by touch.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LoopMode {
     /// Plan, approach, squeeze: no tactile correction.

@@ -89,6 +89,37 @@ pub struct Args {
     /// Open the recording in the rerun viewer (0.36) when a `rerun` binary is on PATH.
     #[arg(long, conflicts_with = "no_rrd")]
     pub spawn: bool,
+    /// In a batch or sweep: run only the K-th of N interleaved slices of its trials (jobs
+    /// i with i % N == K), for a cluster's job array; writes the slice's journal
+    /// (journal-K-of-N.jsonl) to the output directory, and no results:
+    /// `sim merge OUT DIR...` makes them from the shards' directories.
+    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
+    pub shard: Option<grasplab::runs::Shard>,
+    /// In a batch or sweep: continue the run whose journal is in the output directory
+    /// (same scenes and flags): the trials it holds are not run again, and the final
+    /// files are identical to an uninterrupted run's. Without a journal, starts afresh.
+    #[arg(long)]
+    pub resume: bool,
+}
+
+/// `sim merge OUT DIR...`.
+#[derive(Parser, Debug)]
+#[command(
+    name = "sim merge",
+    about = "Merge the journals of a run's shards (or of any run) into its final files: \
+             results.json and trials.csv (per scene and for the suite), or a sweep's files; \
+             byte-identical to the run done in one piece"
+)]
+pub struct MergeArgs {
+    /// Where the final files go (laid out as `sim ... --out OUT` lays them out).
+    pub out: PathBuf,
+    /// Directories holding the shards' journals (journal*.jsonl).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+}
+
+fn parse_shard(s: &str) -> Result<grasplab::runs::Shard, String> {
+    grasplab::runs::Shard::parse(s).map_err(|e| format!("--shard: {e}"))
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]

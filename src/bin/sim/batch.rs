@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 use grasplab::model::Model;
 use grasplab::record::RecordOptions;
-use grasplab::trial::{BatchEntry, Job, LoopMode, RunConfig};
+use grasplab::runs::{Finished, Modes, Run, RunSpec, SweepReport};
+use grasplab::trial::{BatchEntry, LoopMode};
 
 use crate::args::{Args, LoopArg};
 use crate::out_dir;
@@ -47,137 +48,132 @@ impl Progress {
     }
 }
 
-/// Runs `count` jobs made on demand by `job_at`, each recorded into `--rrd-all DIR` when
-/// asked (the directory was checked writable before any trial).
-fn run_jobs_cli<'m>(
+/// The run the arguments ask for over `models`.
+pub fn run_spec(args: &Args) -> RunSpec {
+    RunSpec {
+        trials: args.trials,
+        seed: args.seed,
+        modes: match args.loop_mode {
+            None => Modes::Scene,
+            Some(LoopArg::Open) => Modes::Open,
+            Some(LoopArg::Closed) => Modes::Closed,
+            Some(LoopArg::Both) => Modes::Both,
+        },
+        sweep_mm: args.sweep.as_ref().map(|s| s.0.clone()),
+    }
+}
+
+/// Where a run of `models` keeps its journal and writes its files: the scene's output
+/// directory for one scene, the suite's for several (a sweep's: [`sweep_dir`]).
+pub fn run_root(args: &Args, models: &[Model]) -> PathBuf {
+    if args.sweep.is_some() {
+        return sweep_dir(args, models);
+    }
+    match models {
+        [m] => out_dir(args, m),
+        _ => suite_dir(args),
+    }
+}
+
+/// Runs the batch or sweep the arguments ask for: the jobs still to do (all, or those a
+/// `--resume`d journal lacks; this `--shard`'s only) run and go to the journal as each
+/// finishes; then, unless this is one shard, the final files are made from the journal.
+pub fn run_journalled(
     args: &Args,
-    count: usize,
-    job_at: &(dyn Fn(usize) -> Job<'m> + Sync),
-    progress: &Progress,
-) -> Vec<BatchEntry> {
+    models: &[Model],
+    out: &mut impl std::io::Write,
+) -> anyhow::Result<()> {
+    let run = Run::new(models, &run_spec(args));
+    let root = run_root(args, models);
+    let prepared = grasplab::runs::prepare(&root, &run.shape, args.shard, args.resume)?;
+    let label = if args.sweep.is_some() {
+        "sweep".to_string()
+    } else if let [m] = models {
+        m.name.clone()
+    } else {
+        format!("{} scenes", models.len())
+    };
+    if prepared.done > 0 {
+        writeln!(
+            out,
+            "resuming {}: {} trials already done, {} to run",
+            prepared.writer.path().display(),
+            prepared.done,
+            prepared.pending.len()
+        )?;
+    }
+    let progress = Progress::new(prepared.pending.len() as u64, label);
     let tick = || progress.tick();
     let parallel = !args.sequential;
+    let start = std::time::Instant::now();
+    let pending = &prepared.pending;
+    let journal = &prepared.writer;
     match &args.rrd_all {
-        None => grasplab::trial::map_job_indices(count, job_at, parallel, &tick, BatchEntry::run),
+        None => {
+            grasplab::runs::run_into(&run, pending, journal, parallel, &tick, BatchEntry::run)?;
+        }
         Some(dir) => {
             let options = RecordOptions {
                 every_k_steps: args.rrd_every,
             };
-            grasplab::trial::map_job_indices(count, job_at, parallel, &tick, |job| {
+            grasplab::runs::run_into(&run, pending, journal, parallel, &tick, |job| {
                 grasplab::record::record_job(job, dir, options)
-            })
+            })?;
         }
     }
-}
-
-/// The jobs of `models`, each in its loop modes, --trials seeds each, made on demand: their
-/// count and job `i` (a few bytes each, but never listed, whatever --trials is).
-fn jobs<'m>(args: &Args, models: &'m [Model]) -> (usize, impl Fn(usize) -> Job<'m> + Sync) {
-    let runs: Vec<(&Model, RunConfig, u64)> = models
-        .iter()
-        .flat_map(|model| {
-            let seed = args.seed.unwrap_or(model.seed);
-            args.modes(model)
-                .into_iter()
-                .map(move |mode| (model, RunConfig::of(model).with_loop(mode), seed))
-        })
-        .collect();
-    let trials = args.trials as usize;
-    let count = runs.len() * trials;
-    (count, move |i: usize| {
-        let (model, run, seed) = runs[i / trials];
-        Job {
-            model,
-            run: run.with_seed(seed.wrapping_add((i % trials) as u64)),
-        }
-    })
-}
-
-pub fn run_batch_cli(
-    args: &Args,
-    models: &[Model],
-    out: &mut impl std::io::Write,
-) -> anyhow::Result<()> {
-    let (count, job_at) = jobs(args, models);
-    let label = if models.len() == 1 {
-        models[0].name.clone()
-    } else {
-        format!("{} scenes", models.len())
-    };
-    let progress = Progress::new(count as u64, label.clone());
-    let start = std::time::Instant::now();
-    let entries = run_jobs_cli(args, count, &job_at, &progress);
     progress.bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
-    // Per scene, then (with several scenes) the suite.
-    let mut report = |dir: PathBuf,
-                      models: &[&Model],
-                      label: &str,
-                      entries: &[BatchEntry]|
-     -> anyhow::Result<()> {
-        let summary = grasplab::stats::summarise_by(entries, group_of(models.iter().copied()));
-        let seed = args.seed.unwrap_or(models[0].seed);
-        let (json, csv) =
-            grasplab::report::write_batch_results(&dir, models, seed, entries, &summary)
-                .with_context(|| format!("writing the results of {label}"))?;
-        write!(
-            out,
-            "{}",
-            grasplab::report::batch_summary_text(label, &summary)
-        )?;
+    let ran = pending.len();
+    if let Some(shard) = args.shard {
         writeln!(
             out,
-            "  results: {}  trials: {}",
-            json.display(),
-            csv.display()
+            "shard {shard}: {ran} trials in {wall:.2} s wall; journal: {}\n  merge the shards' \
+             directories with `sim merge OUT DIR...`",
+            journal.path().display()
         )?;
-        if let [m] = models {
-            for note in &m.object.asset.notes {
-                writeln!(out, "  object: {note}")?;
-            }
-        }
-        Ok(())
-    };
-    for m in models {
-        let of: Vec<_> = entries
-            .iter()
-            .filter(|e| e.scene() == m.name)
-            .cloned()
-            .collect();
-        report(out_dir(args, m), &[m], &m.name, &of)?;
+        return Ok(());
     }
-    if models.len() > 1 {
-        let dir = suite_dir(args);
-        let refs: Vec<&Model> = models.iter().collect();
-        report(dir, &refs, "suite", &entries)?;
-    }
+    let journal_path = journal.path().to_path_buf();
+    let finished = grasplab::runs::finish(&root, &[journal_path])
+        .with_context(|| format!("writing the results into {}", root.display()))?;
+    print_finished(&finished, out)?;
     writeln!(
         out,
-        "{} trials in {:.2} s wall ({:.1} trials/s)",
-        entries.len(),
-        wall,
-        entries.len() as f64 / wall.max(1e-9)
+        "{ran} trials in {wall:.2} s wall ({:.1} trials/s)",
+        ran as f64 / wall.max(1e-9)
     )?;
     Ok(())
 }
 
-pub fn run_sweep(
-    args: &Args,
-    models: &[Model],
-    sigmas: &[f64],
-    out: &mut impl std::io::Write,
-) -> anyhow::Result<()> {
-    let modes = sweep_modes(args);
-    let sweep = grasplab::trial::sweep_jobs(models, sigmas, &modes, args.seed, args.trials);
-    let job_at = |i: usize| sweep[i].job;
-    let progress = Progress::new(sweep.len() as u64, "sweep".into());
-    let start = std::time::Instant::now();
-    let entries = run_jobs_cli(args, sweep.len(), &job_at, &progress);
-    progress.bar.finish_and_clear();
-    let wall = start.elapsed().as_secs_f64();
-    let by_sigma = grasplab::stats::entries_by_sigma(&sweep, &entries, sigmas);
-    let summaries = grasplab::stats::sweep_summaries(sigmas, &by_sigma, group_of(models.iter()));
-    let points = grasplab::stats::sweep_points(&summaries);
+/// What the final files say, for people.
+pub fn print_finished(finished: &Finished, out: &mut impl std::io::Write) -> anyhow::Result<()> {
+    match finished {
+        Finished::Batch(reports) => {
+            for r in reports {
+                write!(
+                    out,
+                    "{}",
+                    grasplab::report::batch_summary_text(&r.label, &r.summary)
+                )?;
+                writeln!(
+                    out,
+                    "  results: {}  trials: {}",
+                    r.json.display(),
+                    r.csv.display()
+                )?;
+                for note in &r.object_notes {
+                    writeln!(out, "  object: {note}")?;
+                }
+            }
+        }
+        Finished::Sweep(sweep) => print_sweep(sweep, out)?,
+    }
+    Ok(())
+}
+
+fn print_sweep(sweep: &SweepReport, out: &mut impl std::io::Write) -> anyhow::Result<()> {
+    let summaries = &sweep.summaries;
+    let points = grasplab::stats::sweep_points(summaries);
     for p in points.iter().filter(|p| p.group.is_none()) {
         writeln!(
             out,
@@ -193,20 +189,7 @@ pub fn run_sweep(
             p.mean_tangential_error_mm.1
         )?;
     }
-    let dir = sweep_dir(args, models);
-    let names: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
-    let what = if names.len() <= 2 {
-        names.join(", ")
-    } else {
-        format!("{} scenes", names.len())
-    };
-    let title = format!(
-        "{what}: {} trials per point ({} seeds each)",
-        args.trials * models.len() as u64,
-        args.trials
-    );
-    let files = grasplab::report::write_sweep(&dir, &title, &summaries, &by_sigma)?;
-    for s in &summaries {
+    for s in summaries {
         if let Some(c) = &s.summary.comparison {
             writeln!(
                 out,
@@ -220,10 +203,10 @@ pub fn run_sweep(
             )?;
         }
     }
+    let files = &sweep.files;
     writeln!(
         out,
-        "  sweep: {}  plot: {}{}, causes {}, prediction {}  summary: {}  trials: {}  \
-         ({} trials in {:.1} s wall)",
+        "  sweep: {}  plot: {}{}, causes {}, prediction {}  summary: {}  trials: {}",
         files.csv.display(),
         files.png.display(),
         files
@@ -234,18 +217,8 @@ pub fn run_sweep(
         files.confusion_png.display(),
         files.json.display(),
         files.trials_csv.display(),
-        entries.len(),
-        wall
     )?;
     Ok(())
-}
-
-/// The group of each scene (its `group` key, else the scene alone), for the summaries.
-fn group_of<'a>(models: impl Iterator<Item = &'a Model>) -> impl Fn(&str) -> String + 'a {
-    let groups: std::collections::HashMap<&str, &str> = models
-        .filter_map(|m| Some((m.name.as_str(), m.group.as_deref()?)))
-        .collect();
-    move |scene| groups.get(scene).copied().unwrap_or(scene).to_string()
 }
 
 /// Where a run of several scenes writes the suite's files.

@@ -74,12 +74,14 @@ fn run(args: &Args, created: &mut Vec<PathBuf>) -> anyhow::Result<()> {
         .map(|p| Model::load(p))
         .collect::<Result<Vec<_>, _>>()?;
     preflight(args, &models, created)?;
-    if let Some(sigmas) = &args.sweep {
-        return batch::run_sweep(args, &models, &sigmas.0, &mut out);
-    }
     let batch = args.trials > 1 || args.loop_mode == Some(LoopArg::Both);
-    if batch && !args.plan_only {
-        return batch::run_batch_cli(args, &models, &mut out);
+    if args.sweep.is_some() || (batch && !args.plan_only) {
+        return batch::run_journalled(args, &models, &mut out);
+    }
+    if args.shard.is_some() || args.resume {
+        anyhow::bail!(
+            "--shard and --resume are for batches and sweeps (--trials N, --loop both, --sweep)"
+        );
     }
     for model in &models {
         let scene = &model.scene_path;
@@ -190,6 +192,10 @@ fn preflight(args: &Args, models: &[Model], created: &mut Vec<PathBuf>) -> anyho
     } else {
         models.len() as u64
     };
+    // A shard runs its slice only (the results are merged by `sim merge`).
+    let trials = args
+        .shard
+        .map_or(trials, |s| trials.div_ceil(s.count as u64));
     if trials > args::MAX_RUN_TRIALS {
         anyhow::bail!(
             "this run asks for {trials} trials ({} scene(s) x loop modes{} x --trials {}); at \
@@ -306,7 +312,58 @@ fn spawn_viewer(rrd: &std::path::Path, out: &mut impl std::io::Write) -> anyhow:
     Ok(())
 }
 
+/// `sim merge OUT DIR...`: the shards' journals in the DIRs, finished into OUT.
+fn merge(args: &args::MergeArgs) -> anyhow::Result<()> {
+    let mut journals = Vec::new();
+    for dir in &args.dirs {
+        let found = grasplab::runs::journals_in(dir)
+            .with_context(|| format!("looking for journals in {}", dir.display()))?;
+        if found.is_empty() {
+            anyhow::bail!(
+                "{}: no journal*.jsonl (a batch or shard's output directory?)",
+                dir.display()
+            );
+        }
+        journals.extend(found);
+    }
+    grasplab::fsio::ensure_writable_dir(&args.out)
+        .with_context(|| format!("output directory {}", args.out.display()))?;
+    let finished = grasplab::runs::finish(&args.out, &journals)?;
+    let mut out = std::io::stdout().lock();
+    batch::print_finished(&finished, &mut out)?;
+    writeln!(
+        out,
+        "merged {} journal(s) into {}",
+        journals.len(),
+        args.out.display()
+    )?;
+    Ok(())
+}
+
 fn main() -> ExitCode {
+    // `sim merge ...` is its own command line (the scenes' positional list would take
+    // `merge` as a scene file otherwise).
+    if std::env::args_os().nth(1).is_some_and(|a| a == "merge") {
+        let args = match args::MergeArgs::try_parse_from(std::env::args_os().skip(1)) {
+            Ok(a) => a,
+            Err(e) => {
+                use clap::error::ErrorKind;
+                if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                    let _ = e.print();
+                    return ExitCode::SUCCESS;
+                }
+                eprintln!("error: {} (see `sim merge --help`)", usage_line(&e));
+                return ExitCode::from(2);
+            }
+        };
+        return match merge(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {}", one_line(&e));
+                ExitCode::FAILURE
+            }
+        };
+    }
     let args = match Args::try_parse() {
         Ok(a) => a,
         Err(e) => {
