@@ -144,6 +144,32 @@ pub fn journal_line(job: usize, entry: &BatchEntry) -> String {
     s
 }
 
+/// The job of a journal line made elsewhere (e.g. by a Ray worker), checked before it is
+/// appended: one line with its newline, that reads as a journal line of a job of `shape`.
+pub fn check_line(line: &str, shape: &RunShape) -> Result<usize, RunsError> {
+    let bad = |reason: String| RunsError::Journal {
+        path: "<appended line>".into(),
+        line: 0,
+        reason,
+    };
+    let Some(text) = line.strip_suffix('\n') else {
+        return Err(bad("a journal line ends with its newline".into()));
+    };
+    if text.contains('\n') {
+        return Err(bad("more than one line".into()));
+    }
+    let parsed: LineIn =
+        serde_json::from_str(text).map_err(|e| bad(format!("not a journal line: {e}")))?;
+    if parsed.job >= shape.len() {
+        return Err(bad(format!(
+            "job {} of a run of {} jobs",
+            parsed.job,
+            shape.len()
+        )));
+    }
+    Ok(parsed.job)
+}
+
 /// One finished job of a journal: where its line is.
 #[derive(Debug, Clone)]
 pub struct JournalJob {

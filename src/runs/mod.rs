@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 pub use finish::{BatchReport, Finished, SweepReport, finish};
-pub use journal::{JournalHeader, JournalWriter, journal_line, read_journal};
+pub use journal::{JournalHeader, JournalWriter, check_line, journal_line, read_journal};
 
 use crate::model::Model;
 use crate::trial::{Job, LoopMode, RunConfig};
@@ -71,6 +71,9 @@ pub enum RunsError {
     /// A bad `--shard` or shard set.
     #[error("shard: {0}")]
     Shard(String),
+    /// A run that cannot be run as asked (out-of-range sizes, two scenes of one name).
+    #[error("{0}")]
+    Spec(String),
     /// Writing the final files failed.
     #[error(transparent)]
     Report(#[from] crate::report::ReportError),
@@ -124,6 +127,59 @@ pub struct RunSpec {
     /// The σ values of a sweep, mm (the per-finger positioning σ replaces each scene's);
     /// `None` for a batch.
     pub sweep_mm: Option<Vec<f64>>,
+}
+
+impl RunSpec {
+    /// The most trials per scene and loop mode (and σ).
+    pub const MAX_TRIALS: u64 = 10_000;
+    /// The most σ values of a sweep.
+    pub const MAX_SWEEP_POINTS: usize = 64;
+
+    /// Refuses a run the CLI would refuse: trials outside 1..=[`Self::MAX_TRIALS`], σ
+    /// values outside [0, 50] mm, repeated, or more than [`Self::MAX_SWEEP_POINTS`]; two
+    /// scenes of one name (their results would share a directory).
+    pub fn check(&self, models: &[Model]) -> Result<(), RunsError> {
+        let bad = |s: String| Err(RunsError::Spec(s));
+        if !(1..=Self::MAX_TRIALS).contains(&self.trials) {
+            return bad(format!(
+                "trials: expected 1 to {}, got {}",
+                Self::MAX_TRIALS,
+                self.trials
+            ));
+        }
+        if let Some(sigmas) = &self.sweep_mm {
+            if sigmas.is_empty() || sigmas.len() > Self::MAX_SWEEP_POINTS {
+                return bad(format!(
+                    "sweep: 1 to {} σ values, got {}",
+                    Self::MAX_SWEEP_POINTS,
+                    sigmas.len()
+                ));
+            }
+            for (i, &v) in sigmas.iter().enumerate() {
+                if !(v.is_finite() && (0.0..=50.0).contains(&v)) {
+                    return bad(format!("sweep: σ must lie in [0, 50] mm, got {v}"));
+                }
+                if sigmas[..i].contains(&v) {
+                    return bad(format!("sweep: σ = {v} mm is given twice"));
+                }
+            }
+        }
+        for (i, m) in models.iter().enumerate() {
+            if let Some(o) = models[..i].iter().find(|o| o.name == m.name) {
+                return bad(format!(
+                    "{} and {} are both named `{}`: their results would share a directory; \
+                     give one of them another `name`",
+                    o.scene_path.display(),
+                    m.scene_path.display(),
+                    m.name
+                ));
+            }
+        }
+        if models.is_empty() {
+            return bad("no scenes".into());
+        }
+        Ok(())
+    }
 }
 
 /// One scene of a run, as the journal and the result files know it.

@@ -10,8 +10,9 @@ use grasplab::trial::LoopMode;
 /// The most trials per scene and loop mode (`--trials`).
 pub const MAX_TRIALS: u64 = 10_000;
 
-/// The most trials one run may ask for (scenes × loop modes × σ values × `--trials`):
-/// every trial's result is kept for the summary and written to `results.json`.
+/// The most trials one process may run (scenes × loop modes × σ values × `--trials`, a
+/// shard's slice of them): a batch keeps a digest per trial and its `results.json` grows by
+/// about 7 KB per trial; larger runs are sharded (`--shard`) and merged.
 pub const MAX_RUN_TRIALS: u64 = 100_000;
 
 /// The most σ values of a sweep.
