@@ -350,3 +350,76 @@ fn a_batch_killed_mid_way_resumes_to_the_uninterrupted_files() {
     assert!(out.contains("16 trials already done, 0 to run"), "{out}");
     assert_same_files(&whole, &killed);
 }
+
+#[test]
+fn hostile_journals_are_refused_with_the_file_and_line() {
+    let dir = common::temp_dir("runs-hostile");
+    let good = dir.join("good");
+    ok(&sim()
+        .arg(scene("triangle.toml"))
+        .args(["--trials", "2", "--shard", "0/2", "--out"])
+        .arg(&good)
+        .output()
+        .unwrap());
+    let text = std::fs::read_to_string(good.join("journal-0-of-2.jsonl")).unwrap();
+    let header = text.lines().next().unwrap();
+    let line = text.lines().nth(1).unwrap();
+    let cases: Vec<(&str, String, &str)> = vec![
+        ("empty", String::new(), "line 1: empty"),
+        (
+            "garbage",
+            "not json\n".into(),
+            "line 1: not a grasplab journal header",
+        ),
+        (
+            "huge-run",
+            format!(
+                "{}\n",
+                header.replace("\"trials\":2", "\"trials\":100000000000")
+            ),
+            "line 1: not a run's shape: trials",
+        ),
+        (
+            "zero-shards",
+            format!(
+                "{}\n",
+                header.replace(
+                    "\"shard\":{\"index\":0,\"count\":2}",
+                    "\"shard\":{\"index\":0,\"count\":0}"
+                )
+            ),
+            "line 1: shard 0/0",
+        ),
+        (
+            "job-out-of-run",
+            format!(
+                "{header}\n{}\n",
+                line.replacen("\"job\":0", "\"job\":99", 1)
+            ),
+            "line 2: job 99 of a run of 2 jobs",
+        ),
+        (
+            "bad-line",
+            format!("{header}\n{{\"job\":0}}\n"),
+            "line 2: not a journal line",
+        ),
+    ];
+    for (name, content, expected) in cases {
+        let d = dir.join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("journal.jsonl"), content).unwrap();
+        let out = sim()
+            .arg("merge")
+            .arg(dir.join("out"))
+            .arg(&d)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{name}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{name}: {err}");
+        assert!(
+            err.contains("journal.jsonl") && err.contains(expected),
+            "{name}: {err}"
+        );
+    }
+}

@@ -170,6 +170,10 @@ pub fn check_line(line: &str, shape: &RunShape) -> Result<usize, RunsError> {
     Ok(parsed.job)
 }
 
+/// The longest journal line read (a trial's line is 5–50 KB): a line past it is not a
+/// journal line, and is refused before it is held in memory.
+pub const MAX_LINE_BYTES: u64 = 16 << 20;
+
 /// One finished job of a journal: where its line is.
 #[derive(Debug, Clone)]
 pub struct JournalJob {
@@ -214,13 +218,17 @@ pub fn read_journal(path: &Path) -> Result<Journal, RunsError> {
     let mut n = 0usize;
     loop {
         buf.clear();
-        let read = reader
+        let read = (&mut reader)
+            .take(MAX_LINE_BYTES + 1)
             .read_until(b'\n', &mut buf)
             .map_err(|e| io_error(path, e))?;
         if read == 0 {
             break;
         }
         n += 1;
+        if read as u64 > MAX_LINE_BYTES {
+            return Err(bad(n, format!("longer than {MAX_LINE_BYTES} bytes")));
+        }
         if buf.last() != Some(&b'\n') {
             // Cut short by a kill: the job reruns.
             break;
@@ -235,6 +243,14 @@ pub fn read_journal(path: &Path) -> Result<Journal, RunsError> {
                         n,
                         format!("format `{}`, this build reads {JOURNAL_FORMAT}", h.journal),
                     ));
+                }
+                h.shape
+                    .validate()
+                    .map_err(|e| bad(n, format!("not a run's shape: {e}")))?;
+                if let Some(s) = h.shard
+                    && (s.count == 0 || s.index >= s.count)
+                {
+                    return Err(bad(n, format!("shard {}/{}", s.index, s.count)));
                 }
                 header = Some(h);
             }

@@ -251,6 +251,47 @@ impl RunShape {
         }
     }
 
+    /// The most jobs a journal's shape may number (a journal is input: its shape is
+    /// checked before anything is sized by it): far beyond any run `sim` makes.
+    pub const MAX_JOBS: usize = 100_000_000;
+
+    /// Why this shape (read from a journal) is not one a run makes, if it is not: no
+    /// scenes, a scene without loop modes or with one twice, trials or σ values outside
+    /// the run's limits, or more than [`Self::MAX_JOBS`] jobs.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.scenes.is_empty() {
+            return Err("a run of no scenes".into());
+        }
+        for s in &self.scenes {
+            if s.modes.is_empty()
+                || s.modes.len() > 2
+                || (s.modes.len() == 2 && s.modes[0] == s.modes[1])
+            {
+                return Err(format!("scene `{}`: loop modes {:?}", s.name, s.modes));
+            }
+        }
+        if !(1..=RunSpec::MAX_TRIALS).contains(&self.trials) {
+            return Err(format!(
+                "trials {} outside 1..={}",
+                self.trials,
+                RunSpec::MAX_TRIALS
+            ));
+        }
+        if let Some(sigmas) = &self.sweep_mm
+            && (sigmas.is_empty() || sigmas.len() > RunSpec::MAX_SWEEP_POINTS)
+        {
+            return Err(format!("{} σ values", sigmas.len()));
+        }
+        let modes: usize = self.scenes.iter().map(|s| s.modes.len()).sum();
+        let jobs = (modes as u128)
+            * u128::from(self.trials)
+            * self.sweep_mm.as_ref().map_or(1, Vec::len) as u128;
+        if jobs > Self::MAX_JOBS as u128 {
+            return Err(format!("{jobs} jobs, more than {}", Self::MAX_JOBS));
+        }
+        Ok(())
+    }
+
     /// Jobs at one σ (all of a batch).
     fn per_sigma(&self) -> usize {
         self.scenes.iter().map(|s| s.modes.len()).sum::<usize>() * self.trials as usize
