@@ -325,28 +325,24 @@ fn a_batch_killed_mid_way_resumes_to_the_uninterrupted_files() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--trials 8 there, 9 here"), "{err}");
-    let out = ok(&sim()
-        .arg(&s)
-        .args(args)
-        .arg("--resume")
-        .arg("--out")
-        .arg(&killed)
-        .output()
-        .unwrap());
+    let resume = || {
+        ok(&sim()
+            .arg(&s)
+            .args(args)
+            .arg("--resume")
+            .arg("--out")
+            .arg(&killed)
+            .output()
+            .unwrap())
+    };
+    let out = resume();
     assert!(
         out.contains(&format!("{done} trials already done, {} to run", 16 - done)),
         "{out}"
     );
     assert_same_files(&whole, &killed);
     // Resuming a finished run runs nothing and writes the same files again.
-    let out = ok(&sim()
-        .arg(&s)
-        .args(args)
-        .arg("--resume")
-        .arg("--out")
-        .arg(&killed)
-        .output()
-        .unwrap());
+    let out = resume();
     assert!(out.contains("16 trials already done, 0 to run"), "{out}");
     assert_same_files(&whole, &killed);
 }

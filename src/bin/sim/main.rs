@@ -340,21 +340,30 @@ fn merge(args: &args::MergeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The parsed command line, or the exit code after clap's help or version (0) or a usage
+/// error on one line (2, pointing to `<command> --help`).
+fn parse_or_exit<T>(parsed: Result<T, clap::Error>, command: &str) -> Result<T, ExitCode> {
+    parsed.map_err(|e| {
+        use clap::error::ErrorKind;
+        if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        eprintln!("error: {} (see `{command} --help`)", usage_line(&e));
+        ExitCode::from(2)
+    })
+}
+
 fn main() -> ExitCode {
     // `sim merge ...` is its own command line (the scenes' positional list would take
     // `merge` as a scene file otherwise).
     if std::env::args_os().nth(1).is_some_and(|a| a == "merge") {
-        let args = match args::MergeArgs::try_parse_from(std::env::args_os().skip(1)) {
+        let args = match parse_or_exit(
+            args::MergeArgs::try_parse_from(std::env::args_os().skip(1)),
+            "sim merge",
+        ) {
             Ok(a) => a,
-            Err(e) => {
-                use clap::error::ErrorKind;
-                if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
-                    let _ = e.print();
-                    return ExitCode::SUCCESS;
-                }
-                eprintln!("error: {} (see `sim merge --help`)", usage_line(&e));
-                return ExitCode::from(2);
-            }
+            Err(code) => return code,
         };
         return match merge(&args) {
             Ok(()) => ExitCode::SUCCESS,
@@ -364,17 +373,9 @@ fn main() -> ExitCode {
             }
         };
     }
-    let args = match Args::try_parse() {
+    let args = match parse_or_exit(Args::try_parse(), "sim") {
         Ok(a) => a,
-        Err(e) => {
-            use clap::error::ErrorKind;
-            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
-                let _ = e.print();
-                return ExitCode::SUCCESS;
-            }
-            eprintln!("error: {} (see `sim --help`)", usage_line(&e));
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     let mut created = Vec::new();
     let result = run(&args, &mut created);
