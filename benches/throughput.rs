@@ -73,6 +73,23 @@ fn run_all(jobs: &[(&Model, RunConfig)]) -> Rate {
     r
 }
 
+/// Runs every (model, run) once as one batch over rayon's pool (all cores), as `sim
+/// --trials` does: trials per wall second.
+fn run_parallel(jobs: &[(&Model, RunConfig)]) -> f64 {
+    let jobs: Vec<grasplab::trial::Job> = jobs
+        .iter()
+        .map(|&(model, run)| grasplab::trial::Job { model, run })
+        .collect();
+    let t = Instant::now();
+    let entries = grasplab::trial::run_jobs(&jobs, true, &|| ());
+    assert!(
+        entries
+            .iter()
+            .all(|e| matches!(e, grasplab::trial::BatchEntry::Ran(_)))
+    );
+    entries.len() as f64 / t.elapsed().as_secs_f64()
+}
+
 /// Sums rapier's stage timers over every step of a trial.
 #[derive(Default)]
 struct Profiler(PhysicsProfile);
@@ -144,10 +161,16 @@ fn bench_throughput(c: &mut Criterion) {
             .output()
             .is_ok_and(|o| o.status.success());
 
-    let (mut d, mut s, mut p) = (Vec::new(), Vec::new(), Vec::new());
+    // The scaling batch: twice the seeds, so every thread has work to the end.
+    let threads = rayon::current_num_threads();
+    let scaling_jobs: Vec<(&Model, RunConfig)> = (0..per_round * threads)
+        .map(|k| (&default, closed.with_seed(default.seed + k as u64)))
+        .collect();
+    let (mut d, mut s, mut p, mut par) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut peer_line = String::new();
     for _ in 0..rounds {
         d.push(run_all(&default_jobs));
+        par.push(run_parallel(&scaling_jobs));
         s.push(run_all(&suite_jobs));
         if has_mujoco {
             match run_peer(&script, per_round * 2) {
@@ -179,6 +202,16 @@ fn bench_throughput(c: &mut Criterion) {
     report(
         &format!("suite, {} scenes, closed loop", suite_jobs.len()),
         &s,
+    );
+    // Against the one-thread rate of the same rounds (medians of each).
+    let one = median(d.iter().map(Rate::trials_per_s).collect());
+    let many = median(par);
+    println!(
+        "throughput: scaling: {} trials on {threads} threads: {many:.2} trials/s against \
+         {one:.2} on one thread, {:.2}x (goal >= 1.9x on 2 threads; median of {} rounds)",
+        scaling_jobs.len(),
+        many / one,
+        rounds
     );
     if p.is_empty() {
         println!(
