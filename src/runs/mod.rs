@@ -182,6 +182,19 @@ impl RunSpec {
     }
 }
 
+impl RunSpec {
+    /// The number of jobs this run has over `models` (what [`RunShape::len`] gives, without
+    /// building the shape).
+    pub fn jobs(&self, models: &[Model]) -> u64 {
+        let sweep = self.sweep_mm.is_some();
+        let modes: u64 = models
+            .iter()
+            .map(|m| self.modes.of(m, sweep).len() as u64)
+            .sum();
+        modes * self.trials * self.sweep_mm.as_ref().map_or(1, |s| s.len() as u64)
+    }
+}
+
 /// One scene of a run, as the journal and the result files know it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ShapeScene {

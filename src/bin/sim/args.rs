@@ -3,20 +3,18 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use grasplab::model::Model;
 use grasplab::record::RecordOptions;
-use grasplab::trial::LoopMode;
 
-/// The most trials per scene and loop mode (`--trials`).
-pub const MAX_TRIALS: u64 = 10_000;
+/// The most trials per scene and loop mode (`--trials`): the library's limit.
+pub const MAX_TRIALS: u64 = grasplab::runs::RunSpec::MAX_TRIALS;
 
 /// The most trials one process may run (scenes × loop modes × σ values × `--trials`, a
 /// shard's slice of them): a batch keeps a digest per trial and its `results.json` grows by
 /// about 7 KB per trial; larger runs are sharded (`--shard`) and merged.
 pub const MAX_RUN_TRIALS: u64 = 100_000;
 
-/// The most σ values of a sweep.
-pub const MAX_SWEEP_POINTS: usize = 64;
+/// The most σ values of a sweep: the library's limit.
+pub const MAX_SWEEP_POINTS: usize = grasplab::runs::RunSpec::MAX_SWEEP_POINTS;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -128,18 +126,6 @@ pub enum LoopArg {
     Open,
     Closed,
     Both,
-}
-
-impl Args {
-    /// The loop modes to run `model` in.
-    pub fn modes(&self, model: &Model) -> Vec<LoopMode> {
-        match self.loop_mode {
-            Some(LoopArg::Open) => vec![LoopMode::Open],
-            Some(LoopArg::Closed) => vec![LoopMode::Closed],
-            Some(LoopArg::Both) => vec![LoopMode::Open, LoopMode::Closed],
-            None => vec![LoopMode::of(model)],
-        }
-    }
 }
 
 /// The σ values of `--sweep`, mm, in the order given.

@@ -6,7 +6,7 @@ use anyhow::Context as _;
 use grasplab::model::Model;
 use grasplab::record::RecordOptions;
 use grasplab::runs::{Finished, Modes, Run, RunSpec, SweepReport};
-use grasplab::trial::{BatchEntry, LoopMode};
+use grasplab::trial::BatchEntry;
 
 use crate::args::{Args, LoopArg};
 use crate::out_dir;
@@ -232,14 +232,5 @@ pub fn sweep_dir(args: &Args, models: &[Model]) -> PathBuf {
         (Some(d), _) => d.clone(),
         (None, [m]) => PathBuf::from("out").join(&m.name),
         (None, _) => PathBuf::from("out"),
-    }
-}
-
-/// The modes a sweep runs.
-pub fn sweep_modes(args: &Args) -> Vec<LoopMode> {
-    match args.loop_mode {
-        Some(LoopArg::Open) => vec![LoopMode::Open],
-        Some(LoopArg::Closed) => vec![LoopMode::Closed],
-        _ => vec![LoopMode::Open, LoopMode::Closed],
     }
 }

@@ -91,7 +91,7 @@ fn run(args: &Args, created: &mut Vec<PathBuf>) -> anyhow::Result<()> {
         }
         let seed = args.seed.unwrap_or(model.seed);
         let run = RunConfig::of(model)
-            .with_loop(args.modes(model)[0])
+            .with_loop(batch::run_spec(args).modes.of(model, false)[0])
             .with_seed(seed);
         if let Some(path) = &args.frame {
             let cam = grasplab::trial::plan_from_camera(model, seed)
@@ -181,14 +181,8 @@ fn preflight(args: &Args, models: &[Model], created: &mut Vec<PathBuf>) -> anyho
         }
     }
     let batch = args.trials > 1 || args.loop_mode == Some(LoopArg::Both);
-    let trials: u64 = if let Some(sigmas) = &args.sweep {
-        let per_point = models.len() as u64 * batch::sweep_modes(args).len() as u64;
-        sigmas.0.len() as u64 * per_point * args.trials
-    } else if batch && !args.plan_only {
-        models
-            .iter()
-            .map(|m| args.modes(m).len() as u64 * args.trials)
-            .sum()
+    let trials: u64 = if args.sweep.is_some() || (batch && !args.plan_only) {
+        batch::run_spec(args).jobs(models)
     } else {
         models.len() as u64
     };
