@@ -691,19 +691,34 @@ fn short_segments_are_rejected_and_no_closure_is_said_plainly() {
     ])
     .unwrap();
     let com = poly.centroid();
+    let seed_regions = PlannerParams {
+        vertex_max_turn_deg: 0.0,
+        ..Default::default()
+    };
     let map = plan(
         &PlannerInput::from_polygon(&poly, com),
-        &PlannerParams::default(),
+        &seed_regions,
         &AlwaysFeasible,
     )
     .unwrap();
     assert_eq!(map.short_segments.len(), 1);
     assert_eq!(map.rejected_counts.region_too_short, 1);
     assert_eq!(map.regions.len(), 3);
+    // The cut's ends turn the contour by 60.5° and 57.7°: with the default 60° limit the
+    // second is a vertex region too; the segment stays rejected.
+    let map = plan(
+        &PlannerInput::from_polygon(&poly, com),
+        &PlannerParams::default(),
+        &AlwaysFeasible,
+    )
+    .unwrap();
+    assert_eq!(map.rejected_counts.region_too_short, 1);
+    let vertices: Vec<_> = map.regions.iter().filter_map(|r| r.vertex).collect();
+    assert_eq!(vertices, [3]);
     // A fingertip too big for every segment: no regions, and the report says so.
     let params = PlannerParams {
         fingertip_radius_m: 0.05,
-        ..Default::default()
+        ..seed_regions
     };
     let map = plan(
         &PlannerInput::from_polygon(&poly, com),
@@ -823,4 +838,65 @@ fn plan_is_deterministic_serialisable_and_consistent_with_evaluate() {
     assert!(json["com"].as_array().unwrap().len() == 2);
     let table = format_table(&m1, m1.best_grasps());
     assert_eq!(table.lines().count(), m1.best.len() + 1);
+}
+
+#[test]
+fn a_smooth_outline_of_short_segments_is_grasped_at_its_gentle_vertices() {
+    // A 48 mm disk as vision sees it: a 16-gon with 9.4 mm sides, all shorter than a
+    // fingertip's 10 mm diameter. The seed's regions leave nothing to grasp.
+    let poly = grasplab::planner::testkit::regular_polygon(16, 0.024);
+    let com = poly.centroid();
+    let input = PlannerInput::from_polygon(&poly, com);
+    let seed = plan(&input, &PlannerParams::seed_paper(), &AlwaysFeasible).unwrap();
+    assert!(seed.regions.is_empty() && !seed.has_force_closure());
+    assert_eq!(seed.short_segments.len(), 16);
+    // Each vertex turns the contour by 22.5°, within the default limit: a region each,
+    // one contact at the vertex on the normal towards the centre.
+    let params = PlannerParams::default();
+    assert!(params.vertex_max_turn_deg > 22.5);
+    let map = plan(&input, &params, &AlwaysFeasible).unwrap();
+    assert_eq!(map.regions.len(), 16);
+    assert_eq!(map.short_segments.len(), 16, "the segments stay rejected");
+    for (r, c) in map.regions.iter().zip(&map.contact_points) {
+        let k = r.vertex.expect("a vertex region");
+        assert_eq!(r.length_m, 0.0);
+        assert!((c.contact.point - poly.vertices()[k]).norm() < 1e-12);
+        let towards_centre = (com - c.contact.point).normalize();
+        assert!((c.contact.inward_normal - towards_centre).norm() < 1e-9);
+    }
+    assert!(map.has_force_closure());
+    // Fingertips never overlap: contacts of a candidate are a fingertip's diameter apart.
+    for g in &map.selected {
+        let cs = map.grasp_contacts(g);
+        for i in 0..3 {
+            for j in (i + 1)..3 {
+                assert!((cs[i].point - cs[j].point).norm() >= 2.0 * 0.005 * (1.0 - 1e-9));
+            }
+        }
+    }
+    // Three fingers at 120° on a disk: the best grasp's ε is that of an equilateral grasp
+    // of its normals, far from marginal.
+    let best = &map.selected[map.best[0]];
+    assert!(best.quality.epsilon > 0.2, "{:?}", best.quality);
+    // A limit below the turn gives the seed's regions back.
+    let strict = PlannerParams {
+        vertex_max_turn_deg: 20.0,
+        ..PlannerParams::default()
+    };
+    assert!(
+        plan(&input, &strict, &AlwaysFeasible)
+            .unwrap()
+            .regions
+            .is_empty()
+    );
+    // Sharp corners between long edges are no regions: a square keeps its four edges.
+    let square = grasplab::planner::testkit::regular_polygon(4, 0.03);
+    let m = plan(
+        &PlannerInput::from_polygon(&square, square.centroid()),
+        &params,
+        &AlwaysFeasible,
+    )
+    .unwrap();
+    assert_eq!(m.regions.len(), 4);
+    assert!(m.regions.iter().all(|r| r.vertex.is_none()));
 }

@@ -118,4 +118,15 @@ impl GraspFeasibility for HandFeasibility {
         }
         Ok(())
     }
+
+    fn approach_feasible(&self, finger: usize, contact: &Contact, offset_m: Vector2<f64>) -> bool {
+        let n = self.frame_in_world.transform_vector(contact.inward_normal);
+        let tip = self
+            .frame_in_world
+            .transform_point(contact.fingertip_centre(self.fingertip_radius_m))
+            + self.frame_in_world.transform_vector(offset_m);
+        self.chains.get(finger).is_some_and(|chain| {
+            plan_approach(chain, tip, n, self.clearance_m, self.overtravel_m).is_ok()
+        })
+    }
 }

@@ -199,7 +199,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner",
-        "The grasp planner (seed §3). The fingertip radius comes from the hand asset; the seed's own planner (its Table 1) is contact_sampling = \"midpoint\" with robust.samples = 0.",
+        "The grasp planner (seed §3). The fingertip radius comes from the hand asset; the seed's own planner (its Table 1) is contact_sampling = \"midpoint\", vertex_max_turn_deg = 0 and robust.samples = 0.",
     ),
     (
         "planner.friction_half_angle_deg",
@@ -208,6 +208,10 @@ const DOCS: &[(&str, &str)] = &[
     (
         "planner.contact_sampling",
         "Contacts per grasp region: \"midpoint\" (the seed's) or { points = { per_region = K } }, K spread over the part of the region a fingertip fits.",
+    ),
+    (
+        "planner.vertex_max_turn_deg",
+        "Convex vertices turning the contour by at most this (degrees) next to a segment shorter than 2·f_r are grasp regions too, one contact at the vertex on the bisector normal (a smooth outline's polygon may have no segment a fingertip fits on). 0: the seed's regions only.",
     ),
     (
         "planner.allow_shared_region",
@@ -264,7 +268,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.robust",
-        "Ranking under the scene's positioning error: Monte-Carlo shifts of each finger's approach line, judged by the planner's own wrench test.",
+        "Ranking under the scene's positioning error: Monte-Carlo 2-D offsets of each finger, judged by the planner's own wrench test and the hand's approach plan; grasps rank by the share of offsets that can be executed and resist the trial's load, then by the expected ε.",
     ),
     (
         "planner.robust.samples",
@@ -272,7 +276,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.robust.sigma_m",
-        "Tangential σ of the shifts, m. Absent: [errors] finger_sigma_mm.",
+        "σ of the offsets (tangential and normal parts), m. Absent: [errors] finger_sigma_mm.",
     ),
     (
         "planner.robust.overtravel_m",

@@ -6,6 +6,7 @@
 //! hand IK. [`AlwaysFeasible`] accepts everything (for tests and `--plan-only`
 //! without a hand).
 
+use nalgebra::Vector2;
 use serde::Serialize;
 
 use super::contact::Contact;
@@ -42,6 +43,14 @@ pub trait GraspFeasibility {
     /// planner was given. Return `Err(Unreachable)` or `Err(Collision)` to
     /// reject (other reasons are accepted but mean nothing to the planner).
     fn check(&self, contacts: &[Contact; 3]) -> Result<(), RejectReason>;
+
+    /// Whether finger `finger` (0-based) can plan its approach to `contact` when it lands
+    /// `offset_m` (the planner's frame) off it: the test the trial makes before the
+    /// fingers move, with the hand's positioning error. Accepts by default.
+    fn approach_feasible(&self, finger: usize, contact: &Contact, offset_m: Vector2<f64>) -> bool {
+        let _ = (finger, contact, offset_m);
+        true
+    }
 }
 
 /// Accepts every grasp.

@@ -9,7 +9,7 @@ use super::closure::{
     normals_positively_span, ponce_faverjon_literal,
 };
 use super::contact::{Contact, PreparedContact};
-use super::feasibility::{AlwaysFeasible, GraspFeasibility, RejectReason};
+use super::feasibility::{GraspFeasibility, RejectReason};
 use super::focus::best_focus;
 use super::params::{FingerOrder, PlannerParams, PlannerParamsError};
 use super::quality::{GraspQuality, contact_distances, epsilon_l1};
@@ -261,11 +261,25 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
     let alpha = params.friction_half_angle_rad();
     let (sin_a, cos_a) = alpha.sin_cos();
     let rho = object_size(polygon, com);
-    let (regions, short_segments) = grasp_regions(polygon, com, fr);
+    let (regions, short_segments) =
+        grasp_regions(polygon, com, fr, params.vertex_max_turn_deg.to_radians());
 
     let k = params.contact_sampling.per_region();
     let mut contact_points = Vec::with_capacity(regions.len() * k);
     for r in &regions {
+        if r.vertex.is_some() {
+            contact_points.push(ContactPoint {
+                region: r.index,
+                segment: r.segment,
+                arc_m: 0.0,
+                contact: Contact {
+                    point: r.start,
+                    inward_normal: r.inward_normal,
+                },
+                com_distance_m: (r.start - com).norm(),
+            });
+            continue;
+        }
         let usable = (r.length_m - 2.0 * fr).max(0.0);
         for j in 0..k {
             let arc_m = fr + usable * (j as f64 + 0.5) / k as f64;
@@ -300,8 +314,21 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
     let sp: Vec<PreparedContact> = order.iter().map(|&i| prepared_all[i]).collect();
     let sreg: Vec<usize> = order.iter().map(|&i| contact_points[i].region).collect();
     let sarc: Vec<f64> = order.iter().map(|&i| contact_points[i].arc_m).collect();
+    let svertex: Vec<bool> = order
+        .iter()
+        .map(|&i| regions[contact_points[i].region].vertex.is_some())
+        .collect();
+    let spoint: Vec<Point2<f64>> = order
+        .iter()
+        .map(|&i| contact_points[i].contact.point)
+        .collect();
     let min_gap = 2.0 * fr * (1.0 - 1e-9);
+    // A vertex contact sits between short segments, so its neighbours may be closer
+    // than a fingertip's diameter: such pairs would overlap.
     let pair_ok = |a: usize, b: usize| -> bool {
+        if (svertex[a] || svertex[b]) && (spoint[a] - spoint[b]).norm() < min_gap {
+            return false;
+        }
         sreg[a] != sreg[b] || (params.allow_shared_region && (sarc[a] - sarc[b]).abs() >= min_gap)
     };
 
@@ -487,16 +514,20 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
             for &i in best.iter() {
                 let g = &mut selected[i];
                 let contacts = g.contacts.map(|k| contact_points[k].contact);
-                g.robust = Some(if with_hand {
-                    sampler.evaluate(polygon, &contacts, com, rho, alpha, hand)
-                } else {
-                    sampler.evaluate(polygon, &contacts, com, rho, alpha, &AlwaysFeasible)
-                });
+                g.robust =
+                    Some(sampler.evaluate(polygon, &contacts, com, rho, alpha, hand, with_hand));
             }
-            let key = |g: &Grasp| g.robust.map_or(f64::NEG_INFINITY, |r| r.expected_epsilon);
+            // The chance to hold first, then the expected ε among equals.
+            let key = |g: &Grasp| {
+                g.robust
+                    .map_or((f64::NEG_INFINITY, f64::NEG_INFINITY), |r| {
+                        (r.p_success, r.expected_epsilon)
+                    })
+            };
             best.sort_by(|&x, &y| {
-                key(&selected[y])
-                    .total_cmp(&key(&selected[x]))
+                let (kx, ky) = (key(&selected[x]), key(&selected[y]));
+                ky.0.total_cmp(&kx.0)
+                    .then(ky.1.total_cmp(&kx.1))
                     .then(x.cmp(&y))
             });
         };

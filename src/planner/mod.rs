@@ -52,4 +52,4 @@ pub use params::{
 pub use quality::{GraspQuality, contact_distances, epsilon_l1};
 pub use regions::{GraspRegion, ShortSegment, grasp_regions};
 pub use report::{TableRow, format_rows, format_table};
-pub use robust::{RobustParams, RobustQuality, RobustSampler, cast};
+pub use robust::{HoldRequirement, RobustParams, RobustQuality, RobustSampler, cast};

@@ -170,6 +170,9 @@ impl Default for RankingWeights {
     }
 }
 
+/// The default of [`PlannerParams::vertex_max_turn_deg`].
+pub const VERTEX_MAX_TURN_DEG: f64 = 60.0;
+
 /// Everything the planner can be tuned with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -180,6 +183,11 @@ pub struct PlannerParams {
     pub friction_half_angle_deg: f64,
     /// Contact placement on each region.
     pub contact_sampling: ContactSampling,
+    /// Convex vertices that turn the contour by at most this, degrees, and touch a
+    /// segment shorter than 2·f_r are grasp regions too (one contact at the vertex, on
+    /// the bisector normal): what a smooth outline's polygon offers a round fingertip.
+    /// 0: none, the seed's regions only. In [0, 90).
+    pub vertex_max_turn_deg: f64,
     /// Allow two fingers on one region when their contacts are at least 2·f_r
     /// apart (the tips then do not overlap). Three on one region are never
     /// candidates: equal normals cannot give force closure.
@@ -212,6 +220,7 @@ impl Default for PlannerParams {
             fingertip_radius_m: 0.005,
             friction_half_angle_deg: 17.0,
             contact_sampling: ContactSampling::default(),
+            vertex_max_turn_deg: VERTEX_MAX_TURN_DEG,
             allow_shared_region: true,
             finger_order: FingerOrder::CcwRotations,
             focus_window_rho: 2.0,
@@ -249,6 +258,7 @@ impl PlannerParams {
     pub fn seed_paper() -> Self {
         Self {
             contact_sampling: ContactSampling::Midpoint,
+            vertex_max_turn_deg: 0.0,
             robust: RobustParams {
                 samples: 0,
                 ..RobustParams::default()
@@ -293,6 +303,13 @@ impl PlannerParams {
                 expected: "1..=64",
             });
         }
+        let v = self.vertex_max_turn_deg;
+        check_real(
+            "vertex_max_turn_deg",
+            v,
+            (0.0..90.0).contains(&v),
+            "degrees in [0, 90)",
+        )?;
         let w = self.focus_window_rho;
         check_real(
             "focus_window_rho",

@@ -1,4 +1,13 @@
-//! Grasp regions: the contour segments a fingertip fits on (seed eq. 6).
+//! Grasp regions: the contour segments a fingertip fits on (seed eq. 6), and the gentle
+//! vertices between short segments.
+//!
+//! The seed drops segments shorter than a fingertip's diameter. On a polygon that
+//! approximates a smooth outline every segment may be that short (a disk of 48 mm seen as
+//! a 16-gon has 9.4 mm sides), and the object would have no grasp at all although a round
+//! fingertip touches a smooth convex curve anywhere. So a convex vertex that turns the
+//! contour by little, next to a short segment, is a region of its own: one contact at the
+//! vertex, its normal the bisector of the two edges' (off by at most half the turn from
+//! either edge's, which the robust ranking's shifted contacts then meet).
 
 use nalgebra::{Point2, Vector2};
 use serde::Serialize;
@@ -6,13 +15,17 @@ use serde::Serialize;
 use super::serde_util::{ser_point, ser_vector};
 use crate::geometry::Polygon;
 
-/// A grasp region g_m: a contour segment at least one fingertip diameter long.
+/// A grasp region g_m: a contour segment at least one fingertip diameter long, or a
+/// gentle convex vertex next to a shorter one (`vertex`; then start = end, length 0).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct GraspRegion {
     /// Index in glist.
     pub index: usize,
-    /// Index of the segment (polygon edge) it comes from.
+    /// Index of the segment (polygon edge) it comes from; for a vertex region, the edge
+    /// that starts at the vertex.
     pub segment: usize,
+    /// For a vertex region, the vertex's index in the polygon; `None` for a segment.
+    pub vertex: Option<usize>,
     /// Segment start, metres.
     #[serde(serialize_with = "ser_point")]
     pub start: Point2<f64>,
@@ -30,8 +43,12 @@ pub struct GraspRegion {
 }
 
 impl GraspRegion {
-    /// Unit direction from start to end.
+    /// Unit direction from start to end (for a vertex region, the contour's direction
+    /// there: the inward normal turned clockwise, as for a counter-clockwise edge).
     pub fn direction(&self) -> Vector2<f64> {
+        if self.vertex.is_some() || self.length_m <= 0.0 {
+            return Vector2::new(self.inward_normal.y, -self.inward_normal.x);
+        }
         (self.end - self.start) / self.length_m
     }
 
@@ -52,16 +69,41 @@ pub struct ShortSegment {
 }
 
 /// Splits the polygon's edges into grasp regions (length ≥ 2·f_r; the seed
-/// discards s_i < 2·f_r) and short segments.
+/// discards s_i < 2·f_r) and short segments; with `vertex_max_turn_rad` > 0, a convex
+/// vertex that turns the contour by at most that angle and touches a short segment is a
+/// region too, listed before the edge that starts at it.
 pub fn grasp_regions(
     polygon: &Polygon,
     com: Point2<f64>,
     fingertip_radius_m: f64,
+    vertex_max_turn_rad: f64,
 ) -> (Vec<GraspRegion>, Vec<ShortSegment>) {
     let mut regions = Vec::new();
     let mut short = Vec::new();
-    for (segment, e) in polygon.edges().enumerate() {
-        if e.length_m < 2.0 * fingertip_radius_m {
+    let edges: Vec<_> = polygon.edges().collect();
+    let k = edges.len();
+    let is_short = |e: &crate::geometry::Edge| e.length_m < 2.0 * fingertip_radius_m;
+    for (segment, e) in edges.iter().enumerate() {
+        let prev = &edges[(segment + k - 1) % k];
+        if vertex_max_turn_rad > 0.0 && (is_short(prev) || is_short(e)) {
+            let (d0, d1) = (prev.end - prev.start, e.end - e.start);
+            let turn = (d0.x * d1.y - d0.y * d1.x).atan2(d0.dot(&d1));
+            let bisector = prev.inward_normal + e.inward_normal;
+            if turn > 0.0 && turn <= vertex_max_turn_rad && bisector.norm() > 1e-9 {
+                let n = bisector.normalize();
+                regions.push(GraspRegion {
+                    index: regions.len(),
+                    segment,
+                    vertex: Some(segment),
+                    start: e.start,
+                    end: e.start,
+                    length_m: 0.0,
+                    inward_normal: n,
+                    com_line_distance_m: n.dot(&(com - e.start)),
+                });
+            }
+        }
+        if is_short(e) {
             short.push(ShortSegment {
                 segment,
                 length_m: e.length_m,
@@ -70,6 +112,7 @@ pub fn grasp_regions(
             regions.push(GraspRegion {
                 index: regions.len(),
                 segment,
+                vertex: None,
                 start: e.start,
                 end: e.end,
                 length_m: e.length_m,

@@ -1,24 +1,27 @@
 //! Robust grasp quality: how a grasp fares when every finger lands off its planned contact.
 //!
 //! The hand's positioning error is a 2-D offset per fingertip (`[errors] finger_sigma_mm`).
-//! A guarded approach along the planned inward normal absorbs its normal part, so what
-//! changes the grasp is the tangential part: the finger's approach line is shifted by
-//! δ ~ N(0, σ²) along the contact's tangent, and it touches wherever that line first meets
-//! the object. Near a convex vertex the line may miss the object (the finger slides off);
-//! near a concave corner it may meet another edge first, with another normal. Each
-//! Monte-Carlo sample casts the three shifted lines, takes the contacts they hit and
-//! evaluates the grasp with the planner's own tests and asks the hand whether it can still
-//! reach the shifted contacts; a miss or an unreachable sample is a failed sample.
+//! Its tangential part shifts the finger's approach line along the contact's tangent, and
+//! the finger touches wherever that line first meets the object: near a convex vertex the
+//! line may miss the object (the finger slides off); near a concave corner it may meet
+//! another edge first, with another normal. The whole offset decides whether the finger
+//! can start: the trial plans its approach from the displaced contact and refuses the
+//! trial when the hand cannot. Each Monte-Carlo sample casts the three shifted lines,
+//! takes the contacts they hit, evaluates them with the planner's own tests, and asks the
+//! hand whether every finger can plan its displaced approach
+//! ([`GraspFeasibility::approach_feasible`], cached per finger and contact as one bit per
+//! sample) and, when asked, whether it can reach the shifted contacts together.
 //!
-//! Tried and measured on the corpus's development half: drawing the normal part too and
-//! asking the hand to follow the approach paths displaced by the full 2-D offsets did not
-//! help (held 70.7 → 70.5 % open, 77.8 → 76.8 % closed, objects pushed 30 → 55 of 883), so
-//! the sampler stays tangential.
-//!
-//! The figures are those of Dex-Net's robust metrics: the probability of force closure
-//! and the expected ε (with ε = 0 for a sample that is not force closure). The draws come
-//! from one seeded stream, the same for every grasp (common random numbers), so two grasps
-//! are compared on the same offsets and the ranking is reproducible.
+//! A sample succeeds when it is reachable, force closure, and its ε resists the trial's
+//! load ([`HoldRequirement`]); grasps rank by the share of successes, then by the expected
+//! ε: an unreachable or too weak sample fails the trial outright, where a lower ε that
+//! still covers the load does not. The other figures are those of Dex-Net's robust
+//! metrics: the probability of force closure and the expected ε (with ε = 0 for a sample
+//! that fails). The draws come from seeded streams, the same for every grasp (common
+//! random numbers), so two grasps are compared on the same offsets and the ranking is
+//! reproducible.
+
+use std::collections::HashMap;
 
 use nalgebra::{Point2, Vector2};
 use serde::{Deserialize, Serialize};
@@ -37,7 +40,7 @@ pub struct RobustParams {
     /// Monte-Carlo samples per grasp (0: rank by the seed's score only). Ranking runs only
     /// when the σ is positive.
     pub samples: usize,
-    /// Tangential positioning σ per finger, metres; absent: the trial's per-finger σ
+    /// Positioning σ per finger and axis, metres; absent: the trial's per-finger σ
     /// (`[errors] finger_sigma_mm`), which the trial fills in before planning.
     pub sigma_m: Option<f64>,
     /// How far past the planned contact depth a finger searches before it counts as a
@@ -51,6 +54,32 @@ pub struct RobustParams {
     /// every shifted grasp, and re-ranked by that (the hand's test costs about as much as
     /// the rest of the plan).
     pub hand_checked: usize,
+    /// What a sample must resist to count as a success. Not a scene key: the trial fills
+    /// it in from its disturbance protocol and squeeze before planning; absent, every
+    /// force-closure sample counts.
+    #[serde(skip)]
+    pub requirement: Option<HoldRequirement>,
+}
+
+/// The load a grasp must resist and the squeeze that resists it: a sample succeeds when
+/// its ε (L1: wrenches per unit total normal force, torque over ρ) times the total normal
+/// force covers the larger of the force and the torque over ρ, the rule of the trial's
+/// hold prediction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HoldRequirement {
+    /// The disturbance force, newtons.
+    pub force_n: f64,
+    /// The disturbance torque, newton-metres.
+    pub torque_nm: f64,
+    /// The sum of the fingers' squeeze forces, newtons.
+    pub total_normal_n: f64,
+}
+
+impl HoldRequirement {
+    /// The ε a grasp of torque scale `rho_m` needs.
+    pub fn epsilon_needed(&self, rho_m: f64) -> f64 {
+        self.force_n.max(self.torque_nm / rho_m.max(1e-9)) / self.total_normal_n.max(1e-12)
+    }
 }
 
 impl Default for RobustParams {
@@ -62,6 +91,7 @@ impl Default for RobustParams {
             seed: 0x0072_6f62_7573_7421,
             candidates: 200,
             hand_checked: 10,
+            requirement: None,
         }
     }
 }
@@ -84,15 +114,29 @@ pub struct RobustQuality {
     pub epsilon_p10: f64,
     /// The median of ε over the samples: the ε the grasp has more likely than not.
     pub epsilon_p50: f64,
+    /// Share of samples that are force closure, reachable (when the hand was asked) and
+    /// resist the [`HoldRequirement`]: the grasp's chance to hold, and the ranking's first
+    /// key (an unreachable or too weak sample fails the trial outright, where a lower ε
+    /// that still covers the load does not).
+    pub p_success: f64,
 }
 
-/// The offsets of a robust evaluation, drawn once: `samples` × 3 tangential shifts.
+/// The offsets of a robust evaluation, drawn once: `samples` × 3 fingers, each a
+/// tangential shift and a normal one.
 #[derive(Debug, Clone)]
 pub struct RobustSampler {
     offsets_m: Vec<[f64; 3]>,
+    normal_offsets_m: Vec<[f64; 3]>,
     sigma_m: f64,
     overtravel_m: f64,
+    requirement: Option<HoldRequirement>,
     eps: Vec<f64>,
+    /// Whether finger i can plan its approach to a contact under each sample's offset,
+    /// by (finger, the contact's bits), one bit per sample: grasps share their contacts,
+    /// and the approach plan is the costly part.
+    reach: HashMap<(usize, [u64; 4]), Vec<u64>>,
+    /// The three fingers' masks combined, reused from grasp to grasp.
+    approach: Vec<u64>,
 }
 
 impl RobustSampler {
@@ -102,17 +146,61 @@ impl RobustSampler {
         let offsets_m = (0..params.samples)
             .map(|_| std::array::from_fn(|_| rng.next_gaussian() * sigma_m))
             .collect();
+        // A stream of its own, so the tangential shifts are those of before.
+        let mut rng = SplitMix64::new(params.seed ^ 0x6e6f_726d_616c_0000);
+        let normal_offsets_m = (0..params.samples)
+            .map(|_| std::array::from_fn(|_| rng.next_gaussian() * sigma_m))
+            .collect();
         Self {
             offsets_m,
+            normal_offsets_m,
             sigma_m,
             overtravel_m: params.overtravel_m,
+            requirement: params.requirement,
             eps: Vec::with_capacity(params.samples),
+            reach: HashMap::new(),
+            approach: Vec::new(),
         }
+    }
+
+    /// Bit j set: finger `finger` can plan its approach to `contact` under sample j's
+    /// 2-D offset (the trial's test, which the full offset decides, not the cast).
+    fn reach_mask<H: GraspFeasibility + ?Sized>(
+        &mut self,
+        finger: usize,
+        contact: &Contact,
+        hand: &H,
+    ) -> &[u64] {
+        let key = (
+            finger,
+            [
+                contact.point.x,
+                contact.point.y,
+                contact.inward_normal.x,
+                contact.inward_normal.y,
+            ]
+            .map(f64::to_bits),
+        );
+        let (tangential, normal) = (&self.offsets_m, &self.normal_offsets_m);
+        self.reach.entry(key).or_insert_with(|| {
+            let n = contact.inward_normal;
+            let t = Vector2::new(-n.y, n.x);
+            let mut mask = vec![0u64; tangential.len().div_ceil(64)];
+            for (j, (u, v)) in tangential.iter().zip(normal).enumerate() {
+                if hand.approach_feasible(finger, contact, t * u[finger] + n * v[finger]) {
+                    mask[j / 64] |= 1 << (j % 64);
+                }
+            }
+            mask
+        })
     }
 
     /// The robust quality of the grasp with contacts `contacts` (finger order) on
     /// `polygon` (the planner's, CCW), com `com`, torque scale `rho_m`, friction
-    /// half-angle `alpha_rad`.
+    /// half-angle `alpha_rad`. `hand` plans every finger's approach under each sample's
+    /// offset; with `check_contacts` it is also asked to reach the shifted contacts
+    /// together (fingertip collisions included).
+    #[allow(clippy::too_many_arguments)]
     pub fn evaluate<H: GraspFeasibility + ?Sized>(
         &mut self,
         polygon: &Polygon,
@@ -121,16 +209,28 @@ impl RobustSampler {
         rho_m: f64,
         alpha_rad: f64,
         hand: &H,
+        check_contacts: bool,
     ) -> RobustQuality {
         let (sin_a, cos_a) = alpha_rad.sin_cos();
+        let needed = self.requirement.map_or(0.0, |r| r.epsilon_needed(rho_m));
+        let mut approach = std::mem::take(&mut self.approach);
+        approach.clear();
+        approach.resize(self.offsets_m.len().div_ceil(64), u64::MAX);
+        for (i, c) in contacts.iter().enumerate() {
+            for (a, m) in approach.iter_mut().zip(self.reach_mask(i, c, hand)) {
+                *a &= m;
+            }
+        }
         self.eps.clear();
         let mut closed = 0usize;
         let mut feasible = 0usize;
-        for shift in &self.offsets_m {
+        let mut succeeded = 0usize;
+        for (j, shift) in self.offsets_m.iter().enumerate() {
             let mut hit = [None; 3];
             for (i, c) in contacts.iter().enumerate() {
                 hit[i] = cast(polygon, c, shift[i], self.overtravel_m);
             }
+            let approaches = approach[j / 64] & (1 << (j % 64)) != 0;
             let (eps, reach) = match hit {
                 [Some(a), Some(b), Some(c)] => {
                     let tri = [a, b, c].map(|k| PreparedContact::new(&k, com, rho_m, cos_a, sin_a));
@@ -138,7 +238,7 @@ impl RobustSampler {
                         // The hand is asked only for force-closure samples (the costlier test).
                         (
                             epsilon_l1(&tri, alpha_rad).max(0.0),
-                            hand.check(&[a, b, c]).is_ok(),
+                            approaches && (!check_contacts || hand.check(&[a, b, c]).is_ok()),
                         )
                     } else {
                         (0.0, false)
@@ -148,9 +248,11 @@ impl RobustSampler {
             };
             closed += usize::from(eps > 0.0);
             feasible += usize::from(eps > 0.0 && reach);
+            succeeded += usize::from(eps > 0.0 && reach && eps >= needed);
             // A shifted grasp the hand cannot execute holds nothing.
             self.eps.push(if reach { eps } else { 0.0 });
         }
+        self.approach = approach;
         let n = self.eps.len();
         if n == 0 {
             return RobustQuality {
@@ -161,6 +263,7 @@ impl RobustSampler {
                 expected_epsilon: f64::NAN,
                 epsilon_p10: f64::NAN,
                 epsilon_p50: f64::NAN,
+                p_success: f64::NAN,
             };
         }
         let mean = self.eps.iter().sum::<f64>() / n as f64;
@@ -173,6 +276,7 @@ impl RobustSampler {
             expected_epsilon: mean,
             epsilon_p10: self.eps[n / 10],
             epsilon_p50: self.eps[n / 2],
+            p_success: succeeded as f64 / n as f64,
         }
     }
 }
@@ -278,6 +382,7 @@ mod tests {
             rho,
             alpha,
             &AlwaysFeasible,
+            true,
         );
         let large = RobustSampler::new(&params, 0.03).evaluate(
             &sq,
@@ -286,10 +391,89 @@ mod tests {
             rho,
             alpha,
             &AlwaysFeasible,
+            true,
         );
         assert_eq!(small.p_force_closure, 1.0, "{small:?}");
         // σ = 30 mm throws most lines off a 40 mm square.
         assert!(large.p_force_closure < 0.5, "{large:?}");
         assert!(large.expected_epsilon < small.expected_epsilon);
+    }
+
+    /// A hand that can plan an approach only when the finger lands less than `limit_m`
+    /// off along the normal (outwards or in).
+    struct NormalLimit {
+        limit_m: f64,
+    }
+
+    impl GraspFeasibility for NormalLimit {
+        fn check(&self, _: &[Contact; 3]) -> Result<(), super::super::RejectReason> {
+            Ok(())
+        }
+
+        fn approach_feasible(&self, _: usize, c: &Contact, offset_m: Vector2<f64>) -> bool {
+            offset_m.dot(&c.inward_normal).abs() < self.limit_m
+        }
+    }
+
+    #[test]
+    fn success_needs_the_approach_under_the_full_offset_and_enough_epsilon() {
+        let sq = square();
+        let contacts = [
+            Contact::new(Point2::new(-0.02, 0.0), Vector2::new(1.0, 0.0)),
+            Contact::new(Point2::new(0.02, 0.005), Vector2::new(-1.0, 0.0)),
+            Contact::new(Point2::new(0.0, 0.02), Vector2::new(0.0, -1.0)),
+        ];
+        let rho = 0.02 * 2f64.sqrt();
+        let alpha = 17f64.to_radians();
+        let eval = |params: &RobustParams, hand: &dyn GraspFeasibility| {
+            RobustSampler::new(params, 0.001).evaluate(
+                &sq,
+                &contacts,
+                Point2::origin(),
+                rho,
+                alpha,
+                hand,
+                true,
+            )
+        };
+        let params = RobustParams {
+            samples: 256,
+            ..RobustParams::default()
+        };
+        let free = eval(&params, &AlwaysFeasible);
+        assert_eq!(free.p_force_closure, 1.0);
+        // No requirement: every feasible sample succeeds.
+        assert_eq!(free.p_success, free.p_feasible);
+        // The normal part of the offset decides the approach: with a 1 mm σ and a 1 mm
+        // limit, each finger passes with P(|N(0,1)| < 1) ≈ 0.68, all three ≈ 0.32.
+        let tight = eval(&params, &NormalLimit { limit_m: 0.001 });
+        assert_eq!(tight.p_force_closure, 1.0, "the casts are the same");
+        assert!(
+            (0.2..0.45).contains(&tight.p_success),
+            "{tight:?}: expected about 0.68³"
+        );
+        assert!(tight.expected_epsilon < free.expected_epsilon);
+        // A load the grasp's ε cannot carry with this squeeze: nothing succeeds, though
+        // every sample is force closure.
+        let heavy = RobustParams {
+            requirement: Some(HoldRequirement {
+                force_n: 100.0,
+                torque_nm: 0.0,
+                total_normal_n: 12.0,
+            }),
+            ..params
+        };
+        let h = eval(&heavy, &AlwaysFeasible);
+        assert_eq!((h.p_force_closure, h.p_success), (1.0, 0.0));
+        // A light one: all succeed.
+        let light = RobustParams {
+            requirement: Some(HoldRequirement {
+                force_n: 0.01,
+                torque_nm: 0.0,
+                total_normal_n: 12.0,
+            }),
+            ..params
+        };
+        assert_eq!(eval(&light, &AlwaysFeasible).p_success, 1.0);
     }
 }

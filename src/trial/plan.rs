@@ -80,6 +80,17 @@ pub fn predict_hold(epsilon: f64, total_normal_n: f64, model: &Model) -> bool {
     epsilon > 0.0 && epsilon * total_normal_n >= need
 }
 
+/// What the planner's robust ranking asks of a grasp: the trial's disturbance, resisted
+/// by the squeeze of every finger (the rule of [`predict_hold`]).
+pub fn hold_requirement(model: &Model) -> crate::planner::HoldRequirement {
+    let t = &model.trial;
+    crate::planner::HoldRequirement {
+        force_n: t.disturbance_force_n,
+        torque_nm: t.disturbance_torque_nm,
+        total_normal_n: t.squeeze_force_n * model.hand.model.fingers.len() as f64,
+    }
+}
+
 /// The ε [`predict_hold`] judges a planned grasp by, for the loop that executes it.
 ///
 /// Open loop, the fingers land where the positioning error puts them: the grasp's median
@@ -168,6 +179,10 @@ pub fn plan_with_camera_timed(
     };
     let mut params = model.planner.clone();
     params.robust.sigma_m.get_or_insert(finger_sigma_m);
+    params
+        .robust
+        .requirement
+        .get_or_insert(hold_requirement(model));
     let map = crate::planner::plan(&input, &params, &world_feasibility(model))?;
     let t3 = std::time::Instant::now();
     let times = [
