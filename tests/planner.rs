@@ -844,7 +844,7 @@ fn plan_is_deterministic_serialisable_and_consistent_with_evaluate() {
 fn a_smooth_outline_of_short_segments_is_grasped_at_its_gentle_vertices() {
     // A 48 mm disk as vision sees it: a 16-gon with 9.4 mm sides, all shorter than a
     // fingertip's 10 mm diameter. The seed's regions leave nothing to grasp.
-    let poly = grasplab::planner::testkit::regular_polygon(16, 0.024);
+    let poly = testkit::regular_polygon(16, 0.024);
     let com = poly.centroid();
     let input = PlannerInput::from_polygon(&poly, com);
     let seed = plan(&input, &PlannerParams::seed_paper(), &AlwaysFeasible).unwrap();
@@ -890,7 +890,7 @@ fn a_smooth_outline_of_short_segments_is_grasped_at_its_gentle_vertices() {
             .is_empty()
     );
     // Sharp corners between long edges are no regions: a square keeps its four edges.
-    let square = grasplab::planner::testkit::regular_polygon(4, 0.03);
+    let square = testkit::regular_polygon(4, 0.03);
     let m = plan(
         &PlannerInput::from_polygon(&square, square.centroid()),
         &params,
