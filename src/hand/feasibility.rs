@@ -53,6 +53,42 @@ pub struct HandFeasibility {
     /// planner asks about every contact once per triple it appears in, and the path check
     /// (an IK solve every 0.5 mm, at several distal angles) is its costliest part.
     reach: RefCell<HashMap<(usize, [u64; 4]), bool>>,
+    /// The object's outline in the planner's frame (closed, any orientation), when the
+    /// fingertips' paths are to be checked against it ([`HandFeasibility::with_object`]).
+    object: Vec<Point2<f64>>,
+    /// Whether a contact's approach corridor is clear, by the contact's bits.
+    corridor: RefCell<HashMap<[u64; 4], bool>>,
+}
+
+/// How far a fingertip may dip into the object's outline before its path counts as
+/// blocked, m: the planned fingertip touches its own edge at exactly f_r, and rounding
+/// must not reject it.
+const CORRIDOR_TOLERANCE_M: f64 = 0.1e-3;
+
+/// Distance from point `p` to segment `a`–`b`.
+fn point_segment_distance(p: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * t)).norm()
+}
+
+/// Distance between segments `p`–`q` and `a`–`b` (zero when they cross).
+fn segment_distance(p: Point2<f64>, q: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> f64 {
+    let cross = |u: Vector2<f64>, w: Vector2<f64>| u.x * w.y - u.y * w.x;
+    let (d1, d2) = (cross(q - p, a - p), cross(q - p, b - p));
+    let (d3, d4) = (cross(b - a, p - a), cross(b - a, q - a));
+    if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
+        return 0.0;
+    }
+    point_segment_distance(p, a, b)
+        .min(point_segment_distance(q, a, b))
+        .min(point_segment_distance(a, p, q))
+        .min(point_segment_distance(b, p, q))
 }
 
 impl HandFeasibility {
@@ -75,7 +111,49 @@ impl HandFeasibility {
             clearance_m,
             overtravel_m,
             reach: RefCell::new(HashMap::new()),
+            object: Vec::new(),
+            corridor: RefCell::new(HashMap::new()),
         }
+    }
+
+    /// Also checks each fingertip's way in against the object's outline `vertices` (the
+    /// planner's frame, the polygon it plans on): the fingertip disk, swept from its start
+    /// `clearance` behind the contact to the contact, must not cut the outline, and a
+    /// displaced start must not lie on the object. Without it a contact deep in a
+    /// concavity, or on an edge whose neighbour lies within a fingertip radius of the
+    /// approach line, passes the kinematic test while the real fingertip lands on the
+    /// other part first.
+    pub fn with_object(mut self, vertices: &[Point2<f64>]) -> Self {
+        self.object = vertices.to_vec();
+        self.corridor.borrow_mut().clear();
+        self
+    }
+
+    /// The smallest distance from segment `p`–`q` to the object's outline (infinite
+    /// without an object).
+    fn outline_distance(&self, p: Point2<f64>, q: Point2<f64>) -> f64 {
+        let v = &self.object;
+        (0..v.len())
+            .map(|i| segment_distance(p, q, v[i], v[(i + 1) % v.len()]))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Whether the fingertip's straight way in to `contact` (planner frame) is clear of
+    /// the object, answered once per distinct contact.
+    fn corridor_clear(&self, contact: &Contact) -> bool {
+        if self.object.is_empty() {
+            return true;
+        }
+        let (p, n) = (contact.point, contact.inward_normal);
+        let key = [p.x, p.y, n.x, n.y].map(f64::to_bits);
+        if let Some(&ok) = self.corridor.borrow().get(&key) {
+            return ok;
+        }
+        let r = self.fingertip_radius_m;
+        let tip = contact.fingertip_centre(r);
+        let ok = self.outline_distance(tip - n * self.clearance_m, tip) >= r - CORRIDOR_TOLERANCE_M;
+        self.corridor.borrow_mut().insert(key, ok);
+        ok
     }
 
     /// Whether finger `i` can approach the contact at fingertip centre `tip` (world)
@@ -98,6 +176,9 @@ impl GraspFeasibility for HandFeasibility {
         let mut starts = [Point2::origin(); FINGER_COUNT];
         let mut ends = [Point2::origin(); FINGER_COUNT];
         for (i, c) in contacts.iter().enumerate() {
+            if !self.corridor_clear(c) {
+                return Err(RejectReason::Collision);
+            }
             let n = self.frame_in_world.transform_vector(c.inward_normal);
             let tip = self.frame_in_world.transform_point(c.fingertip_centre(r));
             if !self.reachable(i, tip, n) {
@@ -120,6 +201,15 @@ impl GraspFeasibility for HandFeasibility {
     }
 
     fn approach_feasible(&self, finger: usize, contact: &Contact, offset_m: Vector2<f64>) -> bool {
+        // The displaced fingertip starts where it is put: on the object it cannot start.
+        if !self.object.is_empty() {
+            let r = self.fingertip_radius_m;
+            let start =
+                contact.fingertip_centre(r) + offset_m - contact.inward_normal * self.clearance_m;
+            if self.outline_distance(start, start) < r - CORRIDOR_TOLERANCE_M {
+                return false;
+            }
+        }
         let n = self.frame_in_world.transform_vector(contact.inward_normal);
         let tip = self
             .frame_in_world

@@ -23,5 +23,7 @@ pub use reference::scene_reference;
 pub(crate) fn note_range(key: impl FnOnce() -> String, accepted: impl FnOnce() -> String) {
     check::note(None, key, accepted);
 }
-pub use scene::{ContactSpec, GraspSpec, HandPlacement, Model, ObjectModel, TrialParams};
+pub use scene::{
+    ContactSpec, GraspSpec, HandPlacement, Model, ObjectModel, PalmPlacement, TrialParams,
+};
 pub use uncertainty::{ClosedLoopParams, ErrorModel};

@@ -83,6 +83,10 @@ const DOCS: &[(&str, &str)] = &[
         "hand.palm_angle_deg",
         "Turn of the palm frame, degrees counter-clockwise.",
     ),
+    (
+        "hand.palm_placement",
+        "\"grasp\": for a planned grasp ranked under a positioning error (σ > 0), the palm is moved (not turned) over the grasp's fingertips when the plan made there has a higher chance to hold, as an arm places a hand; \"fixed\": the palm stays where palm_position_mm puts it (the seed's hand). A scene's own [grasp], and σ = 0, keep the scene's palm.",
+    ),
     ("trial", "Physics and the grasp-and-hold protocol."),
     ("trial.dt_s", "Physics time step, s."),
     (
@@ -671,6 +675,14 @@ fn render(variant: Variant, ranges: &[AcceptedRange]) -> String {
         "hand.palm_angle_deg",
         "palm_angle_deg",
         "0.0",
+        false,
+        ranges,
+    );
+    entry(
+        &mut out,
+        "hand.palm_placement",
+        "palm_placement",
+        "\"grasp\"",
         false,
         ranges,
     );

@@ -71,6 +71,33 @@ struct HandSection {
     palm_position_mm: [f64; 2],
     #[serde(default)]
     palm_angle_deg: f64,
+    #[serde(default)]
+    palm_placement: PalmPlacement,
+}
+
+/// Where the palm is when the fingers approach a planned grasp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PalmPlacement {
+    /// At the scene's `palm_position_mm` / `palm_angle_deg`, whatever the grasp (the seed's
+    /// fixed hand).
+    Fixed,
+    /// Moved (not turned) over the planned grasp: when the planner ranks robustly (a
+    /// positioning σ > 0), it plans again with the palm centred on the best grasp's
+    /// fingertips and keeps that plan when it ranks higher, as an arm places a hand. A
+    /// scene's own `[grasp]`, and σ = 0, keep the scene's palm.
+    #[default]
+    Grasp,
+}
+
+impl PalmPlacement {
+    /// The scene-file spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PalmPlacement::Fixed => "fixed",
+            PalmPlacement::Grasp => "grasp",
+        }
+    }
 }
 
 #[derive(Debug, Deserialize, serde::Serialize)]
@@ -338,8 +365,11 @@ impl ObjectModel {
 pub struct HandPlacement {
     /// The asset.
     pub model: HandModel,
-    /// Pose of the palm frame in the world.
+    /// Pose of the palm frame in the world (the scene's; a planned grasp may move it,
+    /// see [`PalmPlacement`]).
     pub palm_pose: Pose2,
+    /// Whether the planner may move the palm over its grasp.
+    pub palm_placement: PalmPlacement,
 }
 
 /// A validated scene: everything static about a trial (the MuJoCo "model").
@@ -494,6 +524,7 @@ impl Model {
                 Vector2::new(palm[0] * 1e-3, palm[1] * 1e-3),
                 palm_angle.to_radians(),
             ),
+            palm_placement: f.hand.palm_placement,
         };
 
         let trial = validate_trial(path, &f.trial)?;

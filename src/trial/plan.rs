@@ -9,8 +9,17 @@ use crate::planner::{Contact, GraspFeasibility, GraspMap, PlannerError, plan_pol
 
 /// The hand's feasibility check for contacts given in world coordinates.
 pub fn world_feasibility(model: &Model) -> HandFeasibility {
+    feasibility_with_palm(model, model.hand.palm_pose)
+}
+
+/// [`world_feasibility`] with the palm at `palm_pose` instead of the scene's.
+pub fn feasibility_with_palm(model: &Model, palm_pose: Pose2) -> HandFeasibility {
+    let hand = crate::model::HandPlacement {
+        palm_pose,
+        ..model.hand.clone()
+    };
     HandFeasibility::new(
-        &model.hand,
+        &hand,
         Pose2::identity(),
         model.trial.approach_clearance_m,
         model.trial.approach_overtravel_m,
@@ -25,7 +34,7 @@ pub fn plan_true_polygon(model: &Model) -> Result<GraspMap, PlannerError> {
         &poly,
         poly.centroid(),
         &model.planner,
-        &world_feasibility(model),
+        &world_feasibility(model).with_object(poly.vertices()),
     )
 }
 
@@ -128,6 +137,9 @@ pub struct CameraPlan {
     pub features: crate::vision::VisualFeatures,
     /// The grasp map planned on V (world coordinates through the nominal camera mapping).
     pub map: GraspMap,
+    /// Where the palm is when the fingers execute the map's grasps: the scene's, or the
+    /// pose [`crate::model::PalmPlacement::Grasp`] moved it to.
+    pub palm_pose: Pose2,
 }
 
 /// The scene as the camera sees it before the grasp: the object at its scene pose, the
@@ -183,7 +195,7 @@ pub fn plan_with_camera_timed(
         .robust
         .requirement
         .get_or_insert(hold_requirement(model));
-    let map = crate::planner::plan(&input, &params, &world_feasibility(model))?;
+    let (map, palm_pose) = plan_and_place(model, &input, &params)?;
     let t3 = std::time::Instant::now();
     let times = [
         (t1 - t0).as_secs_f64(),
@@ -195,9 +207,73 @@ pub fn plan_with_camera_timed(
             frame,
             features,
             map,
+            palm_pose,
         },
         times,
     ))
+}
+
+/// Palm moves shorter than this are not planned again for: the map would barely change.
+const PALM_MOVE_MIN_M: f64 = 0.5e-3;
+
+/// Plans with the scene's palm and, when the scene lets the palm move
+/// ([`crate::model::PalmPlacement::Grasp`]) and the planner ranks robustly, once more with the palm centred on the best
+/// grasp's fingertip centres (on the object's centre of mass when nothing was found). The
+/// fingers' workspace is a ring about the palm, so a grasp off the palm's centre leaves
+/// some finger at the edge of its reach, where the positioning error makes it
+/// unreachable. The second map is kept only when its best grasp ranks strictly higher by
+/// the map's own order ([`ranks_above`]), so moving never trades a grasp for a
+/// worse one.
+fn plan_and_place(
+    model: &Model,
+    input: &crate::planner::PlannerInput,
+    params: &crate::planner::PlannerParams,
+) -> Result<(GraspMap, Pose2), PlannerError> {
+    let palm = model.hand.palm_pose;
+    let hand_at = |palm| feasibility_with_palm(model, palm).with_object(&input.vertices);
+    let map = crate::planner::plan(input, params, &hand_at(palm))?;
+    if model.hand.palm_placement != crate::model::PalmPlacement::Grasp {
+        return Ok((map, palm));
+    }
+    // Only a robustly ranked map says what moving buys (the chance to hold under the
+    // positioning error); without one (σ = 0) the fixed palm's plan stands.
+    let robust = params.robust.samples > 0 && params.robust.sigma_m.is_some_and(|s| s > 0.0);
+    if !robust {
+        return Ok((map, palm));
+    }
+    let centre = match map.best_grasps().next() {
+        Some(g) => {
+            let r = model.hand.model.fingertip_radius_m;
+            let tips = map.grasp_contacts(g).map(|c| c.fingertip_centre(r).coords);
+            nalgebra::Point2::from((tips[0] + tips[1] + tips[2]) / 3.0)
+        }
+        None => input.com,
+    };
+    if (centre.coords - palm.translation).norm() < PALM_MOVE_MIN_M {
+        return Ok((map, palm));
+    }
+    let moved = Pose2::new(centre.coords, palm.angle_rad);
+    let there = crate::planner::plan(input, params, &hand_at(moved))?;
+    Ok(if ranks_above(&there, &map) {
+        (there, moved)
+    } else {
+        (map, palm)
+    })
+}
+
+/// Whether `a`'s best grasp ranks strictly above `b`'s by the planner's order: the chance
+/// to hold, then the expected ε, when both were ranked robustly; the seed's score
+/// otherwise. A map with a grasp ranks above one without.
+pub fn ranks_above(a: &GraspMap, b: &GraspMap) -> bool {
+    let (Some(ga), Some(gb)) = (a.best_grasps().next(), b.best_grasps().next()) else {
+        return a.best_grasps().next().is_some() && b.best_grasps().next().is_none();
+    };
+    match (ga.robust, gb.robust) {
+        (Some(ra), Some(rb)) => {
+            (ra.p_success, ra.expected_epsilon) > (rb.p_success, rb.expected_epsilon)
+        }
+        _ => ga.score.unwrap_or(f64::NEG_INFINITY) > gb.score.unwrap_or(f64::NEG_INFINITY),
+    }
 }
 
 /// The scene's own grasp (`[grasp]`) evaluated by the planner on the object's true polygon:
@@ -224,6 +300,6 @@ pub fn evaluate_scene_grasp(
         &input,
         &contacts,
         &model.planner,
-        &world_feasibility(model),
+        &world_feasibility(model).with_object(poly.vertices()),
     ))
 }

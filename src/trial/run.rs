@@ -60,6 +60,9 @@ pub enum GraspOrigin {
         quality: TableRow,
         /// The analytic prediction of the hold test (`predict_hold`).
         predicted_hold: bool,
+        /// Where the palm was for the grasp (world, mm): the scene's, or where
+        /// `palm_placement = "grasp"` moved it.
+        palm_mm: [f64; 2],
     },
     /// The planner found no feasible force-closure grasp: nothing was executed.
     NoneFound,
@@ -187,6 +190,10 @@ pub fn run_trial(
 
     // What the camera saw, and the grasp to execute with its believed contacts.
     // The camera's polygon (world, CCW) locates the vertices the closed loop may probe.
+    // A planned grasp may move the palm (`PalmPlacement::Grasp`): everything after the
+    // plan (world, closed loop, hold test) sees the hand where it is.
+    let placed: Model;
+    let mut model = model;
     let (frame, polygon, planned, forces, origin) = match &model.grasp {
         Some(grasp) => {
             let mut frame = image::GrayImage::new(1, 1);
@@ -233,6 +240,12 @@ pub fn run_trial(
             times.vision_s = vision_s;
             times.plan_s = plan_s;
             observer.on_camera_plan(model, &cam);
+            if cam.palm_pose != model.hand.palm_pose {
+                let mut m = model.clone();
+                m.hand.palm_pose = cam.palm_pose;
+                placed = m;
+                model = &placed;
+            }
             let map = &cam.map;
             let Some(best) = map.best_grasps().next().or_else(|| map.selected.first()) else {
                 let hold = HoldReport::early(
@@ -262,6 +275,10 @@ pub fn run_trial(
                     total_n,
                     model,
                 ),
+                palm_mm: [
+                    cam.palm_pose.translation.x * 1e3,
+                    cam.palm_pose.translation.y * 1e3,
+                ],
             };
             let polygon = cam.features.polygon_world().ok();
             (cam.frame, polygon, planned, forces, origin)

@@ -1,0 +1,124 @@
+//! The palm placed over a planned grasp (`[hand] palm_placement = "grasp"`): moving never
+//! gives a plan the planner ranks lower, an object off the palm's centre gets a palm moved
+//! towards it and a better chance to hold, and the trial executes where the plan put the
+//! palm.
+
+mod common;
+
+use grasplab::model::{Model, PalmPlacement};
+use grasplab::trial::{LoopMode, NoObserver, RunConfig, plan_from_camera, ranks_above, run_trial};
+
+/// The box at `object_mm` with the palm at the origin, planned under σ = `sigma_mm`.
+fn scene(object_mm: [f64; 2], sigma_mm: f64, placement: &str) -> Model {
+    common::scene(&format!(
+        r#"
+seed = 3
+[object]
+asset = "../assets/objects/box.toml"
+position_mm = [{}, {}]
+angle_deg = 20.0
+mass_kg = 0.1
+[hand]
+asset = "../assets/hands/three_finger.toml"
+palm_placement = "{placement}"
+[errors]
+finger_sigma_mm = {sigma_mm}
+"#,
+        object_mm[0], object_mm[1]
+    ))
+}
+
+fn best_p_success(map: &grasplab::planner::GraspMap) -> f64 {
+    map.best_grasps()
+        .next()
+        .and_then(|g| g.robust)
+        .map_or(0.0, |r| r.p_success)
+}
+
+#[test]
+fn the_placed_palm_never_ranks_below_the_fixed_one() {
+    for object_mm in [[0.0, 0.0], [12.0, -6.0], [-18.0, 8.0], [22.0, 14.0]] {
+        let fixed = scene(object_mm, 3.0, "fixed");
+        let placed = scene(object_mm, 3.0, "grasp");
+        assert_eq!(placed.hand.palm_placement, PalmPlacement::Grasp);
+        let f = plan_from_camera(&fixed, fixed.seed).unwrap();
+        let p = plan_from_camera(&placed, placed.seed).unwrap();
+        assert_eq!(f.palm_pose, fixed.hand.palm_pose, "fixed palm moved");
+        assert!(
+            !ranks_above(&f.map, &p.map),
+            "object at {object_mm:?}: the fixed palm's plan ranks above the placed one's"
+        );
+        if p.palm_pose == placed.hand.palm_pose {
+            // Not moved: the plan is the fixed palm's.
+            assert_eq!(best_p_success(&p.map), best_p_success(&f.map));
+        } else {
+            assert!(ranks_above(&p.map, &f.map), "moved for nothing");
+        }
+    }
+}
+
+#[test]
+fn an_object_off_the_palm_gets_the_palm_moved_towards_it() {
+    let object_mm = [22.0, 14.0];
+    let fixed = scene(object_mm, 3.0, "fixed");
+    let placed = scene(object_mm, 3.0, "grasp");
+    let f = plan_from_camera(&fixed, fixed.seed).unwrap();
+    let p = plan_from_camera(&placed, placed.seed).unwrap();
+    let moved = p.palm_pose.translation;
+    assert!(
+        moved.norm() > 5e-3,
+        "palm moved only {:.2} mm",
+        moved.norm() * 1e3
+    );
+    // Towards the object: the move points at it within 45°.
+    let to_object = nalgebra::Vector2::new(object_mm[0], object_mm[1]).normalize();
+    assert!(
+        moved.normalize().dot(&to_object) > 45f64.to_radians().cos(),
+        "palm moved to {moved:?}, away from the object at {object_mm:?} mm"
+    );
+    assert_eq!(
+        p.palm_pose.angle_rad, placed.hand.palm_pose.angle_rad,
+        "palm turned"
+    );
+    assert!(
+        best_p_success(&p.map) > best_p_success(&f.map),
+        "chance to hold {} placed vs {} fixed",
+        best_p_success(&p.map),
+        best_p_success(&f.map)
+    );
+}
+
+#[test]
+fn without_a_positioning_error_the_palm_stays() {
+    let placed = scene([22.0, 14.0], 0.0, "grasp");
+    let p = plan_from_camera(&placed, placed.seed).unwrap();
+    assert_eq!(p.palm_pose, placed.hand.palm_pose);
+}
+
+#[test]
+fn the_trial_executes_where_the_plan_put_the_palm() {
+    let placed = scene([22.0, 14.0], 3.0, "grasp");
+    let cam = plan_from_camera(&placed, placed.seed).unwrap();
+    let run = RunConfig {
+        loop_mode: LoopMode::Open,
+        ..RunConfig::of(&placed)
+    };
+    let r = run_trial(&placed, &run, &mut NoObserver).unwrap();
+    let json = serde_json::to_value(&r).unwrap();
+    let palm_mm: Vec<f64> = serde_json::from_value(json["grasp"]["palm_mm"].clone()).unwrap();
+    let want = cam.palm_pose.translation * 1e3;
+    assert!(
+        (palm_mm[0] - want.x).abs() < 1e-9 && (palm_mm[1] - want.y).abs() < 1e-9,
+        "trial palm {palm_mm:?} mm, plan {want:?} mm"
+    );
+    // The fingers reached the grasp from there: the trial got past the approach.
+    assert!(
+        !matches!(
+            r.hold.cause,
+            grasplab::trial::Cause::Unreachable | grasplab::trial::Cause::ApproachFailed
+        ),
+        "{:?}: {}",
+        r.hold.cause,
+        r.hold.detail
+    );
+}
