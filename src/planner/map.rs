@@ -216,7 +216,7 @@ impl Reservoir {
     }
 }
 
-fn object_size(polygon: &Polygon, com: Point2<f64>) -> f64 {
+pub(super) fn object_size(polygon: &Polygon, com: Point2<f64>) -> f64 {
     polygon
         .vertices()
         .iter()
@@ -563,7 +563,7 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
 /// The quality test. Acceptable: a focus in the window and R, d, ε within the
 /// acceptance bounds. Score: w_R·R/ρ − w_d·d/ρ + w_ε·ε (dimensionless; larger R
 /// and ε and smaller d are better, as the seed reads Table 1).
-fn rank(q: &GraspQuality, rho: f64, params: &PlannerParams) -> (bool, Option<f64>) {
+pub(super) fn rank(q: &GraspQuality, rho: f64, params: &PlannerParams) -> (bool, Option<f64>) {
     let Some(f) = q.focus else {
         return (false, None);
     };

@@ -20,6 +20,7 @@ mod feasibility;
 mod focus;
 mod grip;
 mod map;
+mod map_reference;
 mod params;
 mod quality;
 mod regions;
@@ -45,6 +46,8 @@ pub use map::{
     PlannerInput, RejectedGrasp, RejectionCounts, analyse_contacts, evaluate_grasp, plan,
     plan_polygon,
 };
+#[doc(hidden)]
+pub use map_reference::plan_polygon_reference;
 pub use params::{
     AcceptanceBounds, Bound, ContactSampling, FingerOrder, PlannerParams, PlannerParamsError,
     RankingWeights,
