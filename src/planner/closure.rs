@@ -52,12 +52,12 @@ use super::contact::{PreparedContact, cross2};
 
 /// Orientation |(p2 − p1) × (p3 − p1)| (in units of ρ²) below which the
 /// contacts are treated as collinear.
-const COLLINEAR_EPS: f64 = 1e-12;
+pub(crate) const COLLINEAR_EPS: f64 = 1e-12;
 
 /// Relative tolerance of the wrench test's side decisions: a generator within
 /// `WRENCH_TOL·|n|` of a pair plane counts as on it. The wrench entries are
 /// O(1) (torque over ρ), so this is a few hundred ulps.
-const WRENCH_TOL: f64 = 1e-12;
+pub(crate) const WRENCH_TOL: f64 = 1e-12;
 
 /// An open angular sector {d : lo × d > 0, d × hi > 0}, opening < π.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -133,6 +133,28 @@ pub const MAX_EXACT_PLANES: usize = 32;
 const MAX_POLY: usize = 4 + MAX_EXACT_PLANES;
 const UNBOUNDED: u8 = u8::MAX;
 
+/// Buffers of [`piece_chebyshev`], reused from call to call (so that a call
+/// neither allocates nor clears them).
+pub(crate) struct ClipScratch {
+    polys: [ClipPoly; 2],
+    dist: [f64; MAX_POLY],
+}
+
+impl ClipScratch {
+    /// Empty buffers.
+    pub(crate) fn new() -> Self {
+        let empty = || ClipPoly {
+            pts: [Vector2::zeros(); MAX_POLY],
+            label: [UNBOUNDED; MAX_POLY],
+            n: 0,
+        };
+        Self {
+            polys: [empty(), empty()],
+            dist: [0.0; MAX_POLY],
+        }
+    }
+}
+
 /// A convex polygon with, for each vertex, the index of the half-plane on
 /// which the edge to the next vertex lies.
 struct ClipPoly {
@@ -251,6 +273,138 @@ fn chebyshev_from_square(
                     .iter()
                     .all(|&l| planes[l as usize].distance(x) >= rad - tol)
                 {
+                    best = Some(ChebyshevBall {
+                        centre: x,
+                        radius: rad,
+                    });
+                }
+            }
+        }
+    }
+    best
+}
+
+/// [`FocusPiece::chebyshev`] of a piece with all [`MAX_PIECE_PLANES`] planes (six
+/// from the sectors, then the window's four), with the same result bit for bit and
+/// less work: a vertex's distance from a clipping line is computed once instead of
+/// twice, a line that keeps every vertex is not clipped with (that clip would copy
+/// the polygon), one that keeps none ends the search (that clip would leave no
+/// polygon), and a Chebyshev candidate's centre is computed only when its radius
+/// could win (each value still comes from the same operations on the same
+/// operands as in `equidistant`).
+pub(crate) fn piece_chebyshev(
+    planes: &[HalfPlane; MAX_PIECE_PLANES],
+    scratch: &mut ClipScratch,
+) -> Option<ChebyshevBall> {
+    const N: usize = MAX_PIECE_PLANES;
+    let half = -planes[N - 4].offset;
+    let [a, b] = &mut scratch.polys;
+    let (mut a, mut b) = (a, b);
+    a.n = 4;
+    a.pts[0] = Vector2::new(-half, -half);
+    a.pts[1] = Vector2::new(half, -half);
+    a.pts[2] = Vector2::new(half, half);
+    a.pts[3] = Vector2::new(-half, half);
+    a.label[..4].copy_from_slice(&[N - 2, N - 3, N - 1, N - 4].map(|i| i as u8));
+    let dist = &mut scratch.dist;
+    for (id, h) in planes[..N - 4].iter().enumerate() {
+        let n = a.n;
+        let (pts, labels, dist) = (&a.pts[..n], &a.label[..n], &mut dist[..n]);
+        let (mut inside, mut outside) = (0usize, 0usize);
+        for (d, p) in dist.iter_mut().zip(pts) {
+            *d = h.distance(*p);
+            inside += (*d >= 0.0) as usize;
+            outside += (*d < 0.0) as usize;
+        }
+        if inside == n {
+            continue; // the clip would copy the polygon
+        }
+        if outside == n {
+            return None; // … or leave nothing of it
+        }
+        let mut m = 0;
+        macro_rules! push {
+            ($p:expr, $l:expr) => {
+                if m < MAX_POLY {
+                    b.pts[m] = $p;
+                    b.label[m] = $l;
+                    m += 1;
+                }
+            };
+        }
+        for k in 0..n {
+            let next = if k + 1 < n { k + 1 } else { 0 };
+            let (p, q, l) = (pts[k], pts[next], labels[k]);
+            let (dp, dq) = (dist[k], dist[next]);
+            if dp >= 0.0 {
+                push!(p, l);
+                if dq < 0.0 {
+                    let t = dp / (dp - dq);
+                    push!(p + (q - p) * t, id as u8);
+                }
+            } else if dq >= 0.0 {
+                let t = dp / (dp - dq);
+                push!(p + (q - p) * t, l);
+            }
+        }
+        b.n = m;
+        std::mem::swap(&mut a, &mut b);
+        if a.n < 3 {
+            return None;
+        }
+    }
+    let mut lines = [0u8; MAX_POLY];
+    let mut m = 0;
+    for k in 0..a.n {
+        let l = a.label[k];
+        if l == UNBOUNDED {
+            return None;
+        }
+        let e = a.pts[(k + 1) % a.n] - a.pts[k];
+        if e.norm_squared() == 0.0 || lines[..m].contains(&l) {
+            continue;
+        }
+        lines[m] = l;
+        m += 1;
+    }
+    if m < 3 {
+        return None;
+    }
+    // At most one line per plane.
+    let pl: [HalfPlane; MAX_PIECE_PLANES] =
+        std::array::from_fn(|i| planes[lines[i.min(m - 1)] as usize]);
+    let mut best: Option<ChebyshevBall> = None;
+    for i in 0..m {
+        let p = &pl[i];
+        for j in (i + 1)..m {
+            let q = &pl[j];
+            for r in &pl[(j + 1)..m] {
+                // `equidistant`'s determinants (rows (n_x, n_y, −1) of p, q, r;
+                // right-hand sides the offsets), expanded along the first row as
+                // `det3` expands them, each 2×2 minor as it forms it (a product
+                // with the −1 entry is an exact negation).
+                let minor_y = -q.normal.y - -r.normal.y;
+                let minor_x = -q.normal.x - -r.normal.x;
+                let minor_xy = q.normal.x * r.normal.y - q.normal.y * r.normal.x;
+                let d = (p.normal.x * minor_y - p.normal.y * minor_x) + -minor_xy;
+                if d.abs() < 1e-14 {
+                    continue;
+                }
+                let minor_yo = q.normal.y * r.offset - q.offset * r.normal.y;
+                let minor_xo = q.normal.x * r.offset - q.offset * r.normal.x;
+                let rad =
+                    ((p.normal.x * minor_yo - p.normal.y * minor_xo) + p.offset * minor_xy) / d;
+                if rad <= 0.0 || best.is_some_and(|b| rad <= b.radius) {
+                    continue;
+                }
+                let minor_o = -q.offset - -r.offset;
+                let minor_oy = q.offset * r.normal.y - q.normal.y * r.offset;
+                let x = Vector2::new(
+                    ((p.offset * minor_y - p.normal.y * minor_o) + -minor_oy) / d,
+                    ((p.normal.x * minor_o - p.offset * minor_x) + -minor_xo) / d,
+                );
+                let tol = 1e-12 * (1.0 + x.norm());
+                if pl[..m].iter().all(|h| h.distance(x) >= rad - tol) {
                     best = Some(ChebyshevBall {
                         centre: x,
                         radius: rad,
@@ -407,4 +561,76 @@ pub fn best_focus(
             pattern,
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::closure::force_closure_geometric;
+    use crate::planner::testkit::{
+        random_boundary_contact, random_convex_polygon, random_star_polygon,
+    };
+    use crate::rng::SplitMix64;
+    use proptest::prelude::*;
+
+    fn same(a: Option<ChebyshevBall>, b: Option<ChebyshevBall>) -> bool {
+        match (a, b) {
+            (None, None) => true,
+            (Some(a), Some(b)) => {
+                a.radius.to_bits() == b.radius.to_bits()
+                    && a.centre.x.to_bits() == b.centre.x.to_bits()
+                    && a.centre.y.to_bits() == b.centre.y.to_bits()
+            }
+            _ => false,
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 4096, ..ProptestConfig::default() })]
+
+        /// Focus pieces of random triples, and the same planes perturbed to
+        /// near-degenerate ones (repeated, parallel, axis-aligned, through the
+        /// window's corners).
+        #[test]
+        fn the_fast_chebyshev_ball_is_the_pieces_bit_for_bit(
+            seed in any::<u64>(),
+            window in prop_oneof![Just(2.0f64), 0.01..10.0f64],
+            edits in prop::collection::vec((0usize..6, 0usize..10, 0usize..4), 0..3),
+        ) {
+            let mut rng = SplitMix64::new(seed);
+            let nv = rng.below(9);
+            let poly = if rng.below(2) == 0 {
+                random_convex_polygon(&mut rng, 3 + nv, 0.05)
+            } else {
+                random_star_polygon(&mut rng, 4 + nv, 0.05, 0.3)
+            };
+            let (com, rho) = (poly.centroid(), poly.radius_about_centroid_m());
+            let alpha = rng.uniform(1.0, 70.0).to_radians();
+            let mut pieces = 0;
+            let mut scratch = ClipScratch::new();
+            for _ in 0..16 {
+            let t = [0, 1, 2].map(|_| {
+                let c = random_boundary_contact(&mut rng, &poly, 1e-3).1;
+                PreparedContact::with_alpha(&c, com, rho, alpha)
+            });
+            let g = force_closure_geometric(&t);
+            for piece in focus_pieces(&t, &g, window) {
+                pieces += 1;
+                let mut planes: [HalfPlane; MAX_PIECE_PLANES] = piece.planes().try_into().unwrap();
+                prop_assert!(same(piece_chebyshev(&planes, &mut scratch), piece.chebyshev()));
+                for &(i, j, how) in &edits {
+                    planes[i] = match how {
+                        0 => planes[j],
+                        1 => HalfPlane { normal: -planes[j].normal, offset: -planes[j].offset - 1e-3 },
+                        2 => HalfPlane { normal: Vector2::new(1.0, 0.0), offset: planes[j].offset },
+                        _ => HalfPlane { normal: Vector2::new(0.5f64.sqrt(), 0.5f64.sqrt()), offset: -window },
+                    };
+                }
+                let edited = FocusPiece { pattern: piece.pattern, planes, len: MAX_PIECE_PLANES };
+                prop_assert!(same(piece_chebyshev(&planes, &mut scratch), edited.chebyshev()));
+            }
+            }
+            prop_assert!(pieces < 1000);
+        }
+    }
 }

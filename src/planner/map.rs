@@ -5,17 +5,19 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::closure::{
-    FocusPattern, cones_may_span, force_closure_geometric, force_closure_wrench,
-    normals_positively_span, ponce_faverjon_literal,
+    FocusPattern, force_closure_geometric, force_closure_wrench, normals_positively_span,
+    ponce_faverjon_literal,
 };
 use super::contact::{Contact, PreparedContact};
 use super::feasibility::{GraspFeasibility, RejectReason};
-use super::focus::best_focus;
+use super::focus::{ClipScratch, best_focus};
+use super::map_reference::plan_polygon_reference;
 use super::params::{FingerOrder, PlannerParams, PlannerParamsError};
 use super::quality::{GraspQuality, contact_distances, epsilon_l1};
 use super::regions::{GraspRegion, ShortSegment, grasp_regions};
 use super::robust::{RobustQuality, RobustSampler};
 use super::serde_util::ser_point;
+use super::triples::TripleTables;
 use crate::geometry::{Polygon, PolygonError};
 use crate::rng::SplitMix64;
 
@@ -203,14 +205,16 @@ impl Reservoir {
         }
     }
 
-    fn offer(&mut self, g: RejectedGrasp, rng: &mut SplitMix64) {
+    /// Offers the rejection `make` builds (only when it is kept).
+    #[inline]
+    fn offer(&mut self, rng: &mut SplitMix64, make: impl FnOnce() -> RejectedGrasp) {
         self.seen += 1;
         if self.items.len() < self.cap {
-            self.items.push(g);
+            self.items.push(make());
         } else if self.cap > 0 {
             let j = rng.below(self.seen as usize);
             if j < self.cap {
-                self.items[j] = g;
+                self.items[j] = make();
             }
         }
     }
@@ -235,6 +239,14 @@ pub fn plan<H: GraspFeasibility + ?Sized>(
     plan_polygon(&polygon, input.com, params, hand)
 }
 
+/// Contacts above which the pair tables of the fast enumeration (about 400 bytes a
+/// pair, 200 MB at this count) would be too large: the planner then enumerates
+/// triple by triple ([`plan_polygon_reference`], the same map). Such a map has
+/// more than 1.8·10⁸ candidate triples (and its G_s alone takes gigabytes).
+const MAX_TABLED_CONTACTS: usize = 1024;
+// A selected grasp's key within its bucket (below n²) is a u32.
+const _: () = assert!((MAX_TABLED_CONTACTS as u64).pow(2) < 1 << 32);
+
 /// The grasp map of a polygon.
 ///
 /// 1. glist: edges at least 2·f_r long; contact points on them.
@@ -247,6 +259,13 @@ pub fn plan<H: GraspFeasibility + ?Sized>(
 /// 3. For force-closure triples: focus F, R, d, ε, d1..d3; then finger
 ///    assignments (see [`FingerOrder`]) are offered to `hand` until one passes.
 /// 4. Acceptance and ranking give G_b (see [`PlannerParams`]).
+///
+/// The triples are enumerated in order of normal angle. For a pair of contacts,
+/// the third contacts that pass the necessary condition form one run of that
+/// order, found by binary search, so the others are counted without being
+/// visited; per-contact and per-pair parts of the tests are computed once per map.
+/// The result is the same, bit for bit, as testing every triple on its own
+/// ([`plan_polygon_reference`]; `tests/planner_map_reference.rs`).
 pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
     polygon: &Polygon,
     com: Point2<f64>,
@@ -304,6 +323,11 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
         .iter()
         .map(|c| PreparedContact::new(&c.contact, com, rho, cos_a, sin_a))
         .collect();
+    // The binary searches below need finite angles (a NaN would break their order,
+    // and their predicates negate comparisons as only finite values allow).
+    if n > MAX_TABLED_CONTACTS || !prepared_all.iter().all(|c| c.normal_angle_rad.is_finite()) {
+        return plan_polygon_reference(polygon, com, params, hand);
+    }
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| {
         prepared_all[a]
@@ -314,6 +338,7 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
     let sp: Vec<PreparedContact> = order.iter().map(|&i| prepared_all[i]).collect();
     let sreg: Vec<usize> = order.iter().map(|&i| contact_points[i].region).collect();
     let sarc: Vec<f64> = order.iter().map(|&i| contact_points[i].arc_m).collect();
+    let theta: Vec<f64> = sp.iter().map(|c| c.normal_angle_rad).collect();
     let svertex: Vec<bool> = order
         .iter()
         .map(|&i| regions[contact_points[i].region].vertex.is_some())
@@ -325,12 +350,42 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
     let min_gap = 2.0 * fr * (1.0 - 1e-9);
     // A vertex contact sits between short segments, so its neighbours may be closer
     // than a fingertip's diameter: such pairs would overlap.
+    let vertex_clash = |a: usize, b: usize| -> bool {
+        (svertex[a] || svertex[b]) && (spoint[a] - spoint[b]).norm() < min_gap
+    };
     let pair_ok = |a: usize, b: usize| -> bool {
-        if (svertex[a] || svertex[b]) && (spoint[a] - spoint[b]).norm() < min_gap {
+        if vertex_clash(a, b) {
             return false;
         }
         sreg[a] != sreg[b] || (params.allow_shared_region && (sarc[a] - sarc[b]).abs() >= min_gap)
     };
+    // For each enumeration position, the positions that can make a triple with it
+    // invalid: its region's (itself included), and the vertex contacts too close to
+    // it (or, for a vertex contact, every contact too close).
+    let mut region_positions: Vec<Vec<usize>> = vec![Vec::new(); regions.len()];
+    for (pos, &r) in sreg.iter().enumerate() {
+        region_positions[r].push(pos);
+    }
+    let vertex_positions: Vec<usize> = (0..n).filter(|&p| svertex[p]).collect();
+    let near: Vec<Vec<usize>> = (0..n)
+        .map(|p| {
+            let mut v = region_positions[sreg[p]].clone();
+            if svertex[p] {
+                v.extend((0..n).filter(|&q| sreg[q] != sreg[p] && vertex_clash(p, q)));
+            } else {
+                v.extend(vertex_positions.iter().filter(|&&q| vertex_clash(p, q)));
+            }
+            v
+        })
+        .collect();
+    // `invalid_at[c] == pair_tick` marks c as no third contact of the current pair; `seen`
+    // likewise marks the positions counted, as near lists of a pair may share some.
+    let (mut invalid_at, mut seen) = (vec![usize::MAX; n], vec![usize::MAX; n]);
+    let mut pair_tick = 0usize;
+    let tables = TripleTables::new(&sp, alpha);
+    let mut scratch = ClipScratch::new();
+    // `cones_may_span`'s bound, computed as it computes it.
+    let span_gap = std::f64::consts::PI + 2.0 * alpha + 1e-9;
 
     let mut rng = SplitMix64::new(params.sample_seed);
     let cap = params.rejected_sample_per_reason;
@@ -342,7 +397,9 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
         ..Default::default()
     };
     let mut candidates = 0u64;
-    let mut selected: Vec<Grasp> = Vec::new();
+    // Selected grasps by their lowest contact index (the map orders them by their
+    // sorted contact indices), each bucket in enumeration order.
+    let mut found: Vec<Vec<Found>> = (0..n).map(|_| Vec::new()).collect();
     let window = params.focus_window_rho;
 
     for a in 0..n {
@@ -351,72 +408,86 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
                 continue;
             }
             let ab_same = sreg[a] == sreg[b];
-            for c in (b + 1)..n {
-                if (ab_same && sreg[b] == sreg[c]) || !pair_ok(a, c) || !pair_ok(b, c) {
-                    continue;
-                }
-                candidates += 1;
-                let tri = [sp[a], sp[b], sp[c]];
-                let orig = {
-                    let mut o = [order[a], order[b], order[c]];
-                    o.sort_unstable();
-                    o
-                };
-                if !cones_may_span(
-                    [
-                        tri[0].normal_angle_rad,
-                        tri[1].normal_angle_rad,
-                        tri[2].normal_angle_rad,
-                    ],
-                    alpha,
-                ) {
-                    counts.not_force_closure += 1;
-                    counts.pruned_by_cone_span += 1;
-                    continue;
-                }
-                let wrench = force_closure_wrench(&tri);
-                let geo = if wrench {
-                    force_closure_geometric(&tri)
-                } else {
-                    Default::default()
-                };
-                if !(wrench && geo.is_force_closure()) {
-                    counts.not_force_closure += 1;
-                    if wrench {
-                        counts.methods_disagree += 1;
+            let valid =
+                |c: usize| !(ab_same && sreg[b] == sreg[c]) && pair_ok(a, c) && pair_ok(b, c);
+            // With sorted angles θa ≤ θb ≤ θc, cones_may_span is θb − θa < g (this
+            // pair), θc − θb < g (true up to some c) and 2π − (θc − θa) < g (true
+            // from some c on): the third contacts that pass are one run [lo, hi).
+            let rest = &theta[b + 1..];
+            let (lo, hi) = if theta[b] - theta[a] < span_gap {
+                let (ta, tb) = (theta[a], theta[b]);
+                let lo = rest.partition_point(|&t| std::f64::consts::TAU - (t - ta) >= span_gap);
+                let hi = rest.partition_point(|&t| t - tb < span_gap);
+                (b + 1 + lo, b + 1 + hi.max(lo))
+            } else {
+                (b + 1, b + 1)
+            };
+            let (mut invalid, mut invalid_in_run) = (0usize, 0usize);
+            pair_tick += 1;
+            for &c in near[a].iter().chain(&near[b]) {
+                if c > b && seen[c] != pair_tick {
+                    seen[c] = pair_tick;
+                    if !valid(c) {
+                        invalid_at[c] = pair_tick;
+                        invalid += 1;
+                        invalid_in_run += (lo..hi).contains(&c) as usize;
                     }
-                    res_nfc.offer(
-                        RejectedGrasp {
-                            contacts: orig,
-                            reason: RejectReason::NotForceClosure,
-                        },
-                        &mut rng,
-                    );
+                }
+            }
+            let all = n - b - 1;
+            candidates += (all - invalid) as u64;
+            let pruned = ((all - (hi - lo)) - (invalid - invalid_in_run)) as u64;
+            counts.not_force_closure += pruned;
+            counts.pruned_by_cone_span += pruned;
+            for c in lo..hi {
+                if invalid_at[c] == pair_tick {
                     continue;
                 }
-                let focus = best_focus(&tri, &geo, com, rho, window);
+                let orig = || sort3([order[a], order[b], order[c]]);
+                if !tables.wrench(a, b, c) {
+                    counts.not_force_closure += 1;
+                    res_nfc.offer(&mut rng, || RejectedGrasp {
+                        contacts: orig(),
+                        reason: RejectReason::NotForceClosure,
+                    });
+                    continue;
+                }
+                let tri = [sp[a], sp[b], sp[c]];
+                // The geometric test and the focus from the tables, but for
+                // collinear contacts (rare), which the per-triple functions handle.
+                let fast = tables.geometric(a, b, c);
+                let geo = fast.map_or_else(|| force_closure_geometric(&tri), |g| g.closure);
+                if !geo.is_force_closure() {
+                    counts.not_force_closure += 1;
+                    counts.methods_disagree += 1;
+                    res_nfc.offer(&mut rng, || RejectedGrasp {
+                        contacts: orig(),
+                        reason: RejectReason::NotForceClosure,
+                    });
+                    continue;
+                }
+                let focus = match &fast {
+                    Some(g) => tables.best_focus(g, com, rho, window, &mut scratch),
+                    None => best_focus(&tri, &geo, com, rho, window),
+                };
                 let quality = GraspQuality {
                     focus,
-                    epsilon: epsilon_l1(&tri, alpha),
+                    epsilon: tables.epsilon(a, b, c),
                 };
                 // Finger assignment: counter-clockwise about the focus (or the com).
                 let centre = focus.map_or(com, |f| f.point);
-                let mut ccw = [order[a], order[b], order[c]];
-                let ang = |i: usize| {
-                    let d: Vector2<f64> = contact_points[i].contact.point - centre;
-                    d.y.atan2(d.x)
-                };
-                ccw.sort_by(|&x, &y| ang(x).total_cmp(&ang(y)).then(x.cmp(&y)));
-                let [u, v, w] = ccw;
-                let rotations = [[u, v, w], [v, w, u], [w, u, v]];
-                let reflections = [[u, w, v], [w, v, u], [v, u, w]];
+                let enum_order = [order[a], order[b], order[c]];
+                let [u, v, w] = ccw_about(
+                    enum_order,
+                    enum_order.map(|i| contact_points[i].contact.point - centre),
+                );
                 let all = [
-                    rotations[0],
-                    rotations[1],
-                    rotations[2],
-                    reflections[0],
-                    reflections[1],
-                    reflections[2],
+                    [u, v, w],
+                    [v, w, u],
+                    [w, u, v],
+                    [u, w, v],
+                    [w, v, u],
+                    [v, u, w],
                 ];
                 let tries: &[[usize; 3]] = match params.finger_order {
                     FingerOrder::CcwRotations => &all[..3],
@@ -438,32 +509,29 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
                 }
                 let Some(assign) = chosen else {
                     let reason = first_err.unwrap_or(RejectReason::Unreachable);
-                    let rej = RejectedGrasp {
+                    let rej = || RejectedGrasp {
                         contacts: tries[0],
                         reason,
                     };
                     match reason {
                         RejectReason::Collision => {
                             counts.collision += 1;
-                            res_coll.offer(rej, &mut rng);
+                            res_coll.offer(&mut rng, rej);
                         }
                         RejectReason::NotForceClosure => {
                             counts.not_force_closure += 1;
-                            res_nfc.offer(rej, &mut rng);
+                            res_nfc.offer(&mut rng, rej);
                         }
                         // Unreachable, and a hand that (oddly) says region-too-short.
                         _ => {
                             counts.unreachable += 1;
-                            res_unreach.offer(rej, &mut rng);
+                            res_unreach.offer(&mut rng, rej);
                         }
                     }
                     continue;
                 };
-                let contact_distances_m =
-                    contact_distances(assign.map(|i| contact_points[i].contact.point), com);
                 // The focus pattern was found with the contacts in enumeration
                 // order; report it in finger order.
-                let enum_order = [order[a], order[b], order[c]];
                 let slot = assign.map(|i| enum_order.iter().position(|&e| e == i).unwrap_or(0));
                 let mut quality = quality;
                 if let Some(f) = quality.focus.as_mut() {
@@ -475,33 +543,65 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
                     normals_positively_span: normals_positively_span(&tri),
                     focus_patterns: geo.certified.count_ones() as u8,
                 };
-                let (accepted, score) = rank(&quality, rho, params);
-                selected.push(Grasp {
-                    contacts: assign,
+                let [low, mid, high] = sort3(assign);
+                found[low].push(Found {
+                    rest: (mid * n + high) as u32,
+                    contacts: assign.map(|i| i as u32),
                     closure,
                     quality,
-                    contact_distances_m,
-                    accepted,
-                    score,
-                    robust: None,
                 });
             }
         }
     }
 
-    selected.sort_by_key(|g| {
-        let mut k = g.contacts;
-        k.sort_unstable();
-        (k, g.contacts)
-    });
-    let mut best: Vec<usize> = (0..selected.len())
-        .filter(|&i| selected[i].accepted)
-        .collect();
-    best.sort_by(|&x, &y| {
-        let sx = selected[x].score.unwrap_or(f64::NEG_INFINITY);
-        let sy = selected[y].score.unwrap_or(f64::NEG_INFINITY);
-        sy.total_cmp(&sx).then(x.cmp(&y))
-    });
+    // G_s in the order of the sorted contact indices: bucket by bucket, each sorted
+    // by its other two (one grasp per triple, so the key is unique and an
+    // unstable sort gives the same order). G_b's candidates: the accepted grasps
+    // by score, best first, ties by index.
+    let mut selected: Vec<Grasp> = Vec::with_capacity(found.iter().map(Vec::len).sum());
+    let mut by_score: Vec<(u64, usize)> = Vec::new();
+    let mut keys: Vec<u64> = Vec::new();
+    for bucket in &found {
+        keys.clear();
+        keys.extend(
+            bucket
+                .iter()
+                .enumerate()
+                .map(|(i, f)| u64::from(f.rest) << 32 | i as u64),
+        );
+        keys.sort_unstable();
+        for &key in &keys {
+            let f = &bucket[(key & u64::from(u32::MAX)) as usize];
+            let contacts = f.contacts.map(|i| i as usize);
+            let (accepted, score) = rank(&f.quality, rho, params);
+            if accepted {
+                let s = score.unwrap_or(f64::NEG_INFINITY);
+                by_score.push((!total_order_key(s), selected.len()));
+            }
+            selected.push(Grasp {
+                contacts,
+                closure: f.closure,
+                quality: f.quality,
+                contact_distances_m: contacts.map(|i| contact_points[i].com_distance_m),
+                accepted,
+                score,
+                robust: None,
+            });
+        }
+    }
+    drop(found);
+    // Only the first few of G_b are kept, so they are selected before they are sorted.
+    let keep = if params.robust.samples > 0 && params.robust.sigma_m.unwrap_or(0.0) > 0.0 {
+        params.robust.candidates
+    } else {
+        params.best_count
+    };
+    if keep < by_score.len() {
+        by_score.select_nth_unstable(keep);
+        by_score.truncate(keep);
+    }
+    by_score.sort_unstable();
+    let mut best: Vec<usize> = by_score.into_iter().map(|(_, i)| i).collect();
     // Robust ranking, in two passes so that its cost stays that of a few hundred grasps:
     // the seed's best candidates re-ranked by their expected ε under the positioning error
     // (shifted contacts cast onto the object), then the leaders evaluated again with the
@@ -558,6 +658,81 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
         rejected_sample,
         rejected_counts: counts,
     })
+}
+
+/// A selected grasp as the enumeration finds it: what [`Grasp`] holds but what
+/// follows from it (distances, acceptance, score), in a third of the space.
+struct Found {
+    /// mid·n + high of its sorted contact indices (low, mid, high).
+    rest: u32,
+    contacts: [u32; 3],
+    closure: ClosureFlags,
+    quality: GraspQuality,
+}
+
+/// A key whose order is `f64::total_cmp`'s.
+#[inline]
+fn total_order_key(x: f64) -> u64 {
+    let b = x.to_bits();
+    if b >> 63 == 1 { !b } else { b | 1 << 63 }
+}
+
+/// Three indices in ascending order.
+#[inline]
+fn sort3(mut t: [usize; 3]) -> [usize; 3] {
+    if t[0] > t[1] {
+        t.swap(0, 1);
+    }
+    if t[1] > t[2] {
+        t.swap(1, 2);
+    }
+    if t[0] > t[1] {
+        t.swap(0, 1);
+    }
+    t
+}
+
+/// Below this relative size a direction's y, or the cross product of two
+/// directions, does not settle their angular order without `atan2`: the true
+/// angles then may be within `atan2`'s rounding (about 1e-16) of each other or of
+/// the ±π cut. Above it they are more than 1e-10 apart, so the rounded angles
+/// are ordered as the true ones.
+const ORDER_TOL: f64 = 1e-9;
+
+/// `ids` sorted by the angle `atan2(y, x)` of their directions `d`, ties by id:
+/// the order `sort_by(|x, y| ang(x).total_cmp(&ang(y)).then(x.cmp(&y)))` gives,
+/// decided without `atan2` when the angles are far enough apart to be ordered the
+/// same (see [`ORDER_TOL`]).
+#[inline]
+fn ccw_about(ids: [usize; 3], d: [Vector2<f64>; 3]) -> [usize; 3] {
+    let l1 = d.map(|v| v.x.abs() + v.y.abs());
+    // Upper half-plane: angle in (0, π]; lower: [−π, 0); decided when y is clear.
+    let clear = (0..3).all(|i| d[i].y.abs() > ORDER_TOL * l1[i]);
+    let before = |i: usize, j: usize| -> Option<bool> {
+        let (ui, uj) = (d[i].y > 0.0, d[j].y > 0.0);
+        if ui != uj {
+            return Some(uj);
+        }
+        let cr = d[i].x * d[j].y - d[i].y * d[j].x;
+        (cr.abs() > ORDER_TOL * l1[i] * l1[j]).then_some(cr > 0.0)
+    };
+    if clear && let (Some(b01), Some(b02), Some(b12)) = (before(0, 1), before(0, 2), before(1, 2)) {
+        let mut r = [0usize, 1, 2];
+        // Rank of each by how many it comes after.
+        let rank = [
+            (!b01) as usize + (!b02) as usize,
+            b01 as usize + (!b12) as usize,
+            b02 as usize + b12 as usize,
+        ];
+        for (i, &k) in rank.iter().enumerate() {
+            r[k] = i;
+        }
+        return r.map(|i| ids[i]);
+    }
+    let ang = d.map(|v| v.y.atan2(v.x));
+    let mut r = [0usize, 1, 2];
+    r.sort_by(|&x, &y| ang[x].total_cmp(&ang[y]).then(ids[x].cmp(&ids[y])));
+    r.map(|i| ids[i])
 }
 
 /// The quality test. Acceptable: a focus in the window and R, d, ε within the

@@ -28,6 +28,7 @@ mod report;
 mod robust;
 mod serde_util;
 pub mod testkit;
+mod triples;
 
 pub use closure::{
     FocusPattern, GeometricClosure, cones_may_span, double_cones_intersect,
