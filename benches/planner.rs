@@ -1,5 +1,6 @@
 //! Planner speed: force-closure tests per triple, and the full grasp map for
-//! polygons with 10, 50 and 200 grasp regions (target: 50 regions < 20 ms).
+//! polygons with 10, 50 and 200 grasp regions (targets: 50 regions < 20 ms, 200
+//! regions <= 50 ms).
 //!
 //! Before criterion's own runs, `main` prints medians measured with plain
 //! timers, each with the ratio to a baseline timed in the same run:
@@ -8,9 +9,11 @@
 //!   matrix: W λ = 0, λ ≥ 1), and the wrench test against its first
 //!   implementation (`wrench_test_reference`, a copy kept here: same answer on
 //!   every triple, checked below; target <= 60 ns per triple, issue 14);
-//! - per map: against the 20 ms target, and against the naive enumeration
-//!   (every ordered finger assignment of every triple put through the wrench
-//!   test, no prefilter) that the planner avoids.
+//! - per map: against the targets (50 regions < 20 ms, 200 regions <= 50 ms),
+//!   against the planner's first implementation (`plan_polygon_reference`, kept
+//!   in the library: the same map, checked here, from every triple tested on its
+//!   own), and against the naive enumeration (every ordered finger assignment of
+//!   every triple put through the wrench test, no prefilter).
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -262,36 +265,71 @@ fn print_medians() {
         fingertip_radius_m: FINGERTIP_M,
         ..PlannerParams::seed_paper()
     };
-    println!("grasp map (midpoint contacts, alpha = 17 deg, AlwaysFeasible), median:");
-    for (n, reps) in [(10usize, 51usize), (50, 21), (200, 5)] {
+    println!(
+        "grasp map (midpoint contacts, alpha = 17 deg, AlwaysFeasible), median; the first \
+         implementation (plan_polygon_reference) timed in alternating rounds, same map checked:"
+    );
+    for (n, rounds, reps) in [(10usize, 5usize, 11usize), (50, 5, 5), (200, 3, 3)] {
         let poly = polygon_with(n);
-        let input = PlannerInput::from_polygon(&poly, poly.centroid());
+        let com = poly.centroid();
+        let input = PlannerInput::from_polygon(&poly, com);
         let map = plan(&input, &params, &AlwaysFeasible).unwrap();
         assert_eq!(map.regions.len(), n);
-        let t = median_s(
-            || {
-                black_box(plan(black_box(&input), &params, &AlwaysFeasible).unwrap());
-            },
-            reps,
+        let reference = plan_polygon_reference(&poly, com, &params, &AlwaysFeasible).unwrap();
+        assert!(
+            serde_json::to_string(&map).unwrap() == serde_json::to_string(&reference).unwrap(),
+            "the grasp map at {n} regions differs from the reference's"
         );
+        // Alternating rounds, so a load spike from another process does not land
+        // on one of the two only; the median over all repetitions of each.
+        let (mut ours, mut theirs) = (Vec::new(), Vec::new());
+        for _ in 0..rounds {
+            for _ in 0..reps {
+                let s = Instant::now();
+                black_box(plan(black_box(&input), &params, &AlwaysFeasible).unwrap());
+                ours.push(s.elapsed().as_secs_f64());
+            }
+            for _ in 0..reps {
+                let s = Instant::now();
+                black_box(
+                    plan_polygon_reference(black_box(&poly), com, &params, &AlwaysFeasible)
+                        .unwrap(),
+                );
+                theirs.push(s.elapsed().as_secs_f64());
+            }
+        }
+        let middle = |mut v: Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let (t, t_ref) = (middle(ours), middle(theirs));
         let naive = median_s(
             || {
                 black_box(naive_ordered_wrench_tests(black_box(&poly)));
             },
-            reps.min(5),
+            5,
         );
-        let target = if n == 50 {
-            format!("; target 20 ms: {:.2} of it", t / 20e-3)
-        } else {
-            String::new()
+        let mark = |limit_s: f64| {
+            format!(
+                "; target {:.0} ms: {} ({:.2} of it)",
+                limit_s * 1e3,
+                if t <= limit_s { "met" } else { "MISSED" },
+                t / limit_s
+            )
+        };
+        let target = match n {
+            50 => mark(20e-3),
+            200 => mark(50e-3),
+            _ => String::new(),
         };
         println!(
-            "  {n:>3} regions: {:9.3} ms  ({} triples, {} selected); naive ordered wrench tests alone {:9.3} ms (ratio {:.2}){target}",
+            "  {n:>3} regions: {:9.3} ms  ({} triples, {} selected); reference {:9.3} ms ({:.2}x this); naive ordered wrench tests alone {:9.3} ms{target}",
             t * 1e3,
             map.candidates,
             map.selected.len(),
+            t_ref * 1e3,
+            t_ref / t,
             naive * 1e3,
-            naive / t
         );
     }
 }
