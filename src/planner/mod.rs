@@ -20,6 +20,7 @@ mod feasibility;
 mod focus;
 mod grip;
 mod map;
+mod map_reference;
 mod params;
 mod quality;
 mod regions;
@@ -27,6 +28,7 @@ mod report;
 mod robust;
 mod serde_util;
 pub mod testkit;
+mod triples;
 
 pub use closure::{
     FocusPattern, GeometricClosure, cones_may_span, double_cones_intersect,
@@ -45,6 +47,8 @@ pub use map::{
     PlannerInput, RejectedGrasp, RejectionCounts, analyse_contacts, evaluate_grasp, plan,
     plan_polygon,
 };
+#[doc(hidden)]
+pub use map_reference::plan_polygon_reference;
 pub use params::{
     AcceptanceBounds, Bound, ContactSampling, FingerOrder, PlannerParams, PlannerParamsError,
     RankingWeights,
