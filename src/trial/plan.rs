@@ -217,8 +217,9 @@ pub fn plan_with_camera_timed(
 const PALM_MOVE_MIN_M: f64 = 0.5e-3;
 
 /// Plans with the scene's palm and, when the scene lets the palm move
-/// ([`crate::model::PalmPlacement::Grasp`]) and the planner ranks robustly, once more with the palm centred on the best
-/// grasp's fingertip centres (on the object's centre of mass when nothing was found). The
+/// ([`crate::model::PalmPlacement::Grasp`]), the planner ranks robustly and the best grasp
+/// fails on some of its samples, once more with the palm centred on the best grasp's
+/// fingertip centres (on the object's centre of mass when nothing was found). The
 /// fingers' workspace is a ring about the palm, so a grasp off the palm's centre leaves
 /// some finger at the edge of its reach, where the positioning error makes it
 /// unreachable. The second map is kept only when its best grasp ranks strictly higher by
@@ -241,7 +242,13 @@ fn plan_and_place(
     if !robust {
         return Ok((map, palm));
     }
-    let centre = match map.best_grasps().next() {
+    let best = map.best_grasps().next();
+    // Every sample of the best grasp already holds: nothing a move could win is worth a
+    // second map (its cost is the first's).
+    if best.is_some_and(|g| g.robust.is_some_and(|r| r.p_success >= 1.0)) {
+        return Ok((map, palm));
+    }
+    let centre = match best {
         Some(g) => {
             let r = model.hand.model.fingertip_radius_m;
             let tips = map.grasp_contacts(g).map(|c| c.fingertip_centre(r).coords);
