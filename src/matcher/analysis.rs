@@ -143,11 +143,8 @@ pub(crate) fn sym2_eigen(a: f64, b: f64, c: f64) -> (f64, f64, Vector2<f64>) {
     // (A − λ I) v = 0: both rows give a candidate; take the better conditioned.
     let v1 = Vector2::new(b, lo - a);
     let v2 = Vector2::new(lo - c, b);
-    let v = if v1.norm_squared() >= v2.norm_squared() {
-        v1
-    } else {
-        v2
-    };
+    // Which candidate wins depends on the data: a select, not a branch.
+    let v = std::hint::select_unpredictable(v1.norm_squared() >= v2.norm_squared(), v1, v2);
     let norm = v.norm();
     let dir = if norm > 1e-300 {
         v / norm

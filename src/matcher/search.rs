@@ -1025,11 +1025,23 @@ fn cone_fit_full_hood(
     hood: &[f64; 9],
     inverse: &Matrix3<f64>,
 ) -> (f64, f64, Vector2<f64>) {
-    let mut r = Vector3::<f64>::zeros();
-    for (k, x, y) in hood_offsets() {
+    // ΔMAD² of the neighbours, positive part (row-major, centre skipped).
+    let dd = |k: usize| {
         let d = (hood[k] - c0).max(0.0);
-        r += cone_feature(x, y) * (d * d);
-    }
+        d * d
+    };
+    let (d0, d1, d2, d3, d5, d6, d7, d8) = (dd(0), dd(1), dd(2), dd(3), dd(5), dd(6), dd(7), dd(8));
+    // Σ f · ΔMAD² over the neighbours in the order of the general fit, with
+    // f = (x², 2xy, y²), keeping only the terms whose feature is not ±0:
+    // the others add a zero to a sum that starts at +0 and never is −0 (a
+    // sum is −0 only if both terms are), so they leave it unchanged, and a
+    // feature of ±1 or ±2 scales a term exactly. The three sums then form
+    // chains of five, three and five additions instead of eight each.
+    let r = Vector3::new(
+        d0 + d2 + d3 + d5 + d6 + d8,
+        2.0 * d0 + -2.0 * d2 + -2.0 * d6 + 2.0 * d8,
+        d0 + d1 + d2 + d6 + d7 + d8,
+    );
     let a = inverse * r;
     let (lo, hi, weak) = analysis::sym2_eigen(a[0], a[1], a[2]);
     (lo.max(0.0).sqrt(), hi.max(0.0).sqrt(), weak)
