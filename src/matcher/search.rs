@@ -982,10 +982,12 @@ fn probe<const N: usize>(
             continue;
         }
         let c = eval(o);
-        if c < *best {
-            *best = c;
-            next = o;
-        }
+        // Which point wins depends on the data: selects, not branches (a
+        // mispredicted winner would also send the next pattern's loads the
+        // wrong way).
+        let better = c < *best;
+        *best = std::hint::select_unpredictable(better, c, *best);
+        next = std::hint::select_unpredictable(better, o, next);
     }
     next
 }
