@@ -300,3 +300,14 @@ fn bad_errors_and_closed_loop_values_name_their_key() {
     let msg = load_in(&dir, &text).unwrap_err().to_string();
     assert!(msg.contains("enabeld"), "{msg}");
 }
+
+#[test]
+fn an_unknown_palm_placement_is_named_with_the_choices() {
+    let dir = box_dir("palm_placement");
+    let scene = "[object]\nasset = \"box.toml\"\nmass_kg = 0.1\n\
+                 [hand]\nasset = \"hand.toml\"\npalm_placement = \"wrist\"\n";
+    let msg = load_in(&dir, scene).unwrap_err().to_string();
+    assert!(msg.contains("scene.toml:"), "{msg}");
+    assert!(msg.contains("hand.palm_placement"), "{msg}");
+    assert!(msg.contains("`fixed` or `grasp`"), "{msg}");
+}
