@@ -851,19 +851,27 @@ fn a_smooth_outline_of_short_segments_is_grasped_at_its_gentle_vertices() {
     assert!(seed.regions.is_empty() && !seed.has_force_closure());
     assert_eq!(seed.short_segments.len(), 16);
     // Each vertex turns the contour by 22.5°, within the default limit: a region each,
-    // one contact at the vertex on the normal towards the centre.
+    // one contact at the vertex on the normal towards the centre. Each 9.4 mm side lies
+    // between two convex vertices: a region too, one contact at its midpoint.
     let params = PlannerParams::default();
     assert!(params.vertex_max_turn_deg > 22.5);
     let map = plan(&input, &params, &AlwaysFeasible).unwrap();
-    assert_eq!(map.regions.len(), 16);
+    assert_eq!(map.regions.len(), 32);
     assert_eq!(map.short_segments.len(), 16, "the segments stay rejected");
+    assert_eq!(map.contact_points.len(), 32, "one contact per point region");
     for (r, c) in map.regions.iter().zip(&map.contact_points) {
-        let k = r.vertex.expect("a vertex region");
-        assert_eq!(r.length_m, 0.0);
-        assert!((c.contact.point - poly.vertices()[k]).norm() < 1e-12);
+        assert!(r.is_point() && r.length_m == 0.0);
+        let v = poly.vertices();
+        let at = match (r.vertex, r.short_edge) {
+            (Some(k), false) => v[k],
+            (None, true) => nalgebra::center(&v[r.segment], &v[(r.segment + 1) % 16]),
+            other => panic!("region {} is {other:?}", r.index),
+        };
+        assert!((c.contact.point - at).norm() < 1e-12);
         let towards_centre = (com - c.contact.point).normalize();
         assert!((c.contact.inward_normal - towards_centre).norm() < 1e-9);
     }
+    assert_eq!(map.regions.iter().filter(|r| r.short_edge).count(), 16);
     assert!(map.has_force_closure());
     // Fingertips never overlap: contacts of a candidate are a fingertip's diameter apart.
     for g in &map.selected {
@@ -878,13 +886,19 @@ fn a_smooth_outline_of_short_segments_is_grasped_at_its_gentle_vertices() {
     // of its normals, far from marginal.
     let best = &map.selected[map.best[0]];
     assert!(best.quality.epsilon > 0.2, "{:?}", best.quality);
-    // A limit below the turn gives the seed's regions back.
+    // A limit below the turn leaves the short edges only; 0 gives the seed's regions back.
     let strict = PlannerParams {
         vertex_max_turn_deg: 20.0,
         ..PlannerParams::default()
     };
+    let regions = plan(&input, &strict, &AlwaysFeasible).unwrap().regions;
+    assert!(regions.len() == 16 && regions.iter().all(|r| r.short_edge));
+    let none = PlannerParams {
+        vertex_max_turn_deg: 0.0,
+        ..PlannerParams::default()
+    };
     assert!(
-        plan(&input, &strict, &AlwaysFeasible)
+        plan(&input, &none, &AlwaysFeasible)
             .unwrap()
             .regions
             .is_empty()

@@ -286,7 +286,7 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
     let k = params.contact_sampling.per_region();
     let mut contact_points = Vec::with_capacity(regions.len() * k);
     for r in &regions {
-        if r.vertex.is_some() {
+        if r.is_point() {
             contact_points.push(ContactPoint {
                 region: r.index,
                 segment: r.segment,
@@ -341,7 +341,7 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
     let theta: Vec<f64> = sp.iter().map(|c| c.normal_angle_rad).collect();
     let svertex: Vec<bool> = order
         .iter()
-        .map(|&i| regions[contact_points[i].region].vertex.is_some())
+        .map(|&i| regions[contact_points[i].region].is_point())
         .collect();
     let spoint: Vec<Point2<f64>> = order
         .iter()

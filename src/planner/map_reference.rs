@@ -88,7 +88,7 @@ pub fn plan_polygon_reference<H: GraspFeasibility + ?Sized>(
     let k = params.contact_sampling.per_region();
     let mut contact_points = Vec::with_capacity(regions.len() * k);
     for r in &regions {
-        if r.vertex.is_some() {
+        if r.is_point() {
             contact_points.push(ContactPoint {
                 region: r.index,
                 segment: r.segment,
@@ -137,7 +137,7 @@ pub fn plan_polygon_reference<H: GraspFeasibility + ?Sized>(
     let sarc: Vec<f64> = order.iter().map(|&i| contact_points[i].arc_m).collect();
     let svertex: Vec<bool> = order
         .iter()
-        .map(|&i| regions[contact_points[i].region].vertex.is_some())
+        .map(|&i| regions[contact_points[i].region].is_point())
         .collect();
     let spoint: Vec<Point2<f64>> = order
         .iter()

@@ -26,6 +26,9 @@ pub struct GraspRegion {
     pub segment: usize,
     /// For a vertex region, the vertex's index in the polygon; `None` for a segment.
     pub vertex: Option<usize>,
+    /// A short edge between two convex vertices: one contact at its midpoint, on the
+    /// edge's normal (start = end = the midpoint, length 0).
+    pub short_edge: bool,
     /// Segment start, metres.
     #[serde(serialize_with = "ser_point")]
     pub start: Point2<f64>,
@@ -43,10 +46,16 @@ pub struct GraspRegion {
 }
 
 impl GraspRegion {
-    /// Unit direction from start to end (for a vertex region, the contour's direction
+    /// Whether the region is a single contact (a vertex, or a short edge's midpoint)
+    /// rather than a segment contacts are sampled along.
+    pub fn is_point(&self) -> bool {
+        self.vertex.is_some() || self.short_edge
+    }
+
+    /// Unit direction from start to end (for a point region, the contour's direction
     /// there: the inward normal turned clockwise, as for a counter-clockwise edge).
     pub fn direction(&self) -> Vector2<f64> {
-        if self.vertex.is_some() || self.length_m <= 0.0 {
+        if self.is_point() || self.length_m <= 0.0 {
             return Vector2::new(self.inward_normal.y, -self.inward_normal.x);
         }
         (self.end - self.start) / self.length_m
@@ -95,6 +104,7 @@ pub fn grasp_regions(
                     index: regions.len(),
                     segment,
                     vertex: Some(segment),
+                    short_edge: false,
                     start: e.start,
                     end: e.start,
                     length_m: 0.0,
@@ -108,11 +118,38 @@ pub fn grasp_regions(
                 segment,
                 length_m: e.length_m,
             });
+            // A fingertip touches a flat face between two convex corners at one point,
+            // however short the face: its midpoint is a contact on the face's normal,
+            // at least f_r / 2 from either corner.
+            let next = &edges[(segment + 1) % k];
+            let left_turn = |a: &crate::geometry::Edge, b: &crate::geometry::Edge| {
+                let (d0, d1) = (a.end - a.start, b.end - b.start);
+                d0.x * d1.y - d0.y * d1.x > 0.0
+            };
+            if vertex_max_turn_rad > 0.0
+                && e.length_m >= fingertip_radius_m
+                && left_turn(prev, e)
+                && left_turn(e, next)
+            {
+                let mid = nalgebra::center(&e.start, &e.end);
+                regions.push(GraspRegion {
+                    index: regions.len(),
+                    segment,
+                    vertex: None,
+                    short_edge: true,
+                    start: mid,
+                    end: mid,
+                    length_m: 0.0,
+                    inward_normal: e.inward_normal,
+                    com_line_distance_m: e.inward_normal.dot(&(com - mid)),
+                });
+            }
         } else {
             regions.push(GraspRegion {
                 index: regions.len(),
                 segment,
                 vertex: None,
+                short_edge: false,
                 start: e.start,
                 end: e.end,
                 length_m: e.length_m,
