@@ -34,6 +34,8 @@ use std::collections::{BTreeSet, HashMap};
 
 use nalgebra::{Point2, Vector2};
 
+use super::polygon::dist_to_segment;
+
 /// Largest distance the collider's outline may move when the outline is simplified, m
 /// (1 µm). Far below the fingertip radius (5 mm), the camera's pixel (0.625 mm) and
 /// rapier's own contact tolerances at `length_unit` = 1 cm (allowed penetration 10 µm),
@@ -651,18 +653,6 @@ pub(crate) fn hertel_mehlhorn(v: &[Point2<f64>], tris: &[[u32; 3]]) -> Vec<Vec<u
 
 // ---------------------------------------------------------------------------------------
 // Simplification.
-
-/// Distance from `p` to the segment `[a, b]`.
-fn dist_to_segment(p: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> f64 {
-    let d = b - a;
-    let l2 = d.norm_squared();
-    let t = if l2 > 0.0 {
-        ((p - a).dot(&d) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + d * t)).norm()
-}
 
 /// Distance from `p` to the closed triangle (a, b, c) of either orientation (or degenerate).
 fn dist_to_triangle(p: Point2<f64>, a: Point2<f64>, b: Point2<f64>, c: Point2<f64>) -> f64 {

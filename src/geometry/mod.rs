@@ -8,5 +8,6 @@ mod pose;
 pub use decompose::{
     ConvexDecomposition, F32_CLEAN_DISTANCE_M, F32_MIN_EDGE_M, SIMPLIFY_TOLERANCE_M,
 };
+pub(crate) use polygon::segment_distance;
 pub use polygon::{Edge, Polygon, PolygonError};
 pub use pose::{Pose2, wrap_angle};

@@ -100,6 +100,34 @@ fn on_segment(a: Point2<f64>, b: Point2<f64>, p: Point2<f64>) -> bool {
     p.x >= a.x.min(b.x) && p.x <= a.x.max(b.x) && p.y >= a.y.min(b.y) && p.y <= a.y.max(b.y)
 }
 
+/// Distance from `p` to the segment `[a, b]`.
+pub(crate) fn dist_to_segment(p: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> f64 {
+    let d = b - a;
+    let l2 = d.norm_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&d) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + d * t)).norm()
+}
+
+/// Distance between the segments `[a, b]` and `[c, d]` (zero when they meet).
+pub(crate) fn segment_distance(
+    a: Point2<f64>,
+    b: Point2<f64>,
+    c: Point2<f64>,
+    d: Point2<f64>,
+) -> f64 {
+    if segments_intersect(a, b, c, d, 0.0) {
+        return 0.0;
+    }
+    dist_to_segment(a, c, d)
+        .min(dist_to_segment(b, c, d))
+        .min(dist_to_segment(c, a, b))
+        .min(dist_to_segment(d, a, b))
+}
+
 /// Closed-segment intersection test (touching counts), exact up to `eps`.
 pub(crate) fn segments_intersect(
     a: Point2<f64>,

@@ -65,32 +65,6 @@ pub struct HandFeasibility {
 /// must not reject it.
 const CORRIDOR_TOLERANCE_M: f64 = 0.1e-3;
 
-/// Distance from point `p` to segment `a`–`b`.
-fn point_segment_distance(p: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> f64 {
-    let ab = b - a;
-    let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 {
-        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + ab * t)).norm()
-}
-
-/// Distance between segments `p`–`q` and `a`–`b` (zero when they cross).
-fn segment_distance(p: Point2<f64>, q: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> f64 {
-    let cross = |u: Vector2<f64>, w: Vector2<f64>| u.x * w.y - u.y * w.x;
-    let (d1, d2) = (cross(q - p, a - p), cross(q - p, b - p));
-    let (d3, d4) = (cross(b - a, p - a), cross(b - a, q - a));
-    if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
-        return 0.0;
-    }
-    point_segment_distance(p, a, b)
-        .min(point_segment_distance(q, a, b))
-        .min(point_segment_distance(a, p, q))
-        .min(point_segment_distance(b, p, q))
-}
-
 impl HandFeasibility {
     /// Builds the check for a placed hand and the approach distances of the trial protocol.
     pub fn new(
@@ -134,7 +108,7 @@ impl HandFeasibility {
     fn outline_distance(&self, p: Point2<f64>, q: Point2<f64>) -> f64 {
         let v = &self.object;
         (0..v.len())
-            .map(|i| segment_distance(p, q, v[i], v[(i + 1) % v.len()]))
+            .map(|i| crate::geometry::segment_distance(p, q, v[i], v[(i + 1) % v.len()]))
             .fold(f64::INFINITY, f64::min)
     }
 

@@ -215,7 +215,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.vertex_max_turn_deg",
-        "Convex vertices turning the contour by at most this (degrees) next to a segment shorter than 2·f_r are grasp regions too, one contact at the vertex on the bisector normal (a smooth outline's polygon may have no segment a fingertip fits on). 0: the seed's regions only.",
+        "Convex vertices turning the contour by at most this (degrees) next to a segment shorter than 2·f_r are grasp regions too, one contact at the vertex on the bisector normal (a smooth outline's polygon may have no segment a fingertip fits on); with any limit > 0, a segment shorter than 2·f_r but at least f_r long between two convex vertices is a region too, one contact at its midpoint on its normal. 0: the seed's regions only.",
     ),
     (
         "planner.allow_shared_region",

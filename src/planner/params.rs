@@ -186,7 +186,9 @@ pub struct PlannerParams {
     /// Convex vertices that turn the contour by at most this, degrees, and touch a
     /// segment shorter than 2·f_r are grasp regions too (one contact at the vertex, on
     /// the bisector normal): what a smooth outline's polygon offers a round fingertip.
-    /// 0: none, the seed's regions only. In [0, 90).
+    /// With any limit > 0, a segment shorter than 2·f_r but at least f_r long between two
+    /// convex vertices is a region too (one contact at its midpoint, on its normal).
+    /// 0: none of either, the seed's regions only. In [0, 90).
     pub vertex_max_turn_deg: f64,
     /// Allow two fingers on one region when their contacts are at least 2·f_r
     /// apart (the tips then do not overlap). Three on one region are never

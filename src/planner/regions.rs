@@ -7,7 +7,10 @@
 //! fingertip touches a smooth convex curve anywhere. So a convex vertex that turns the
 //! contour by little, next to a short segment, is a region of its own: one contact at the
 //! vertex, its normal the bisector of the two edges' (off by at most half the turn from
-//! either edge's, which the robust ranking's shifted contacts then meet).
+//! either edge's, which the robust ranking's shifted contacts then meet). And a short
+//! flat face between two convex corners (an E's arm end, a chamfer) is touched by a
+//! fingertip at one point however short it is: a face at least f_r long is a region with
+//! one contact at its midpoint, on its normal.
 
 use nalgebra::{Point2, Vector2};
 use serde::Serialize;
