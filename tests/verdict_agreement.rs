@@ -13,11 +13,12 @@
 //! - the squeeze reaching the force it reached before: a trial's squeeze error (the
 //!   largest |measured − commanded| normal force over its fingers at the end of the
 //!   squeeze, over the grasp's largest commanded force) within 5 points of the recorded
-//!   one on at least 98 % of the trials that squeezed in both. (Measured when the file
-//!   was recorded: the position servos reach the commanded force within 5 % on 437 of
-//!   944 squeezed trials, median error 5.9 %; with one Gauss–Seidel sweep per substep it
-//!   was 190 of 944 and 9 %. The test guards against a change making that worse, and the
-//!   README says it.)
+//!   one on at least 98 % of the trials that squeezed in both. (Measured when the
+//!   physics was last changed: the position servos reached the commanded force within
+//!   5 % on 437 of 944 squeezed trials, median error 5.9 %; with one Gauss–Seidel sweep
+//!   per substep it was 190 of 944 and 9 %. The file records the grasps of session 10's
+//!   planner: 256 of 948, median 8.5 %. The test guards against a change making the
+//!   squeeze worse, and the README says it.)
 //!
 //! A deliberate change of the physics re-records the file
 //! (`GRASPLAB_RECORD_VERDICTS=1 GRASPLAB_AGREEMENT_SEEDS=40 cargo test --release --test
