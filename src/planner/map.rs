@@ -591,7 +591,7 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
     }
     drop(found);
     // Only the first few of G_b are kept, so they are selected before they are sorted.
-    let keep = if params.robust.samples > 0 && params.robust.sigma_m.unwrap_or(0.0) > 0.0 {
+    let keep = if params.robust.active_sigma_m().is_some() {
         params.robust.candidates
     } else {
         params.best_count
@@ -606,8 +606,7 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
     // the seed's best candidates re-ranked by their expected ε under the positioning error
     // (shifted contacts cast onto the object), then the leaders evaluated again with the
     // hand asked to reach every shifted grasp (the costlier test), and ranked by that.
-    let sigma_m = params.robust.sigma_m.unwrap_or(0.0);
-    if params.robust.samples > 0 && sigma_m > 0.0 {
+    if let Some(sigma_m) = params.robust.active_sigma_m() {
         best.truncate(params.robust.candidates);
         let mut sampler = RobustSampler::new(&params.robust, sigma_m);
         let mut rank_by = |best: &mut Vec<usize>, selected: &mut Vec<Grasp>, with_hand: bool| {
@@ -620,9 +619,7 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
             // The chance to hold first, then the expected ε among equals.
             let key = |g: &Grasp| {
                 g.robust
-                    .map_or((f64::NEG_INFINITY, f64::NEG_INFINITY), |r| {
-                        (r.p_success, r.expected_epsilon)
-                    })
+                    .map_or((f64::NEG_INFINITY, f64::NEG_INFINITY), |r| r.rank_key())
             };
             best.sort_by(|&x, &y| {
                 let (kx, ky) = (key(&selected[x]), key(&selected[y]));

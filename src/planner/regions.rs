@@ -95,11 +95,17 @@ pub fn grasp_regions(
     let edges: Vec<_> = polygon.edges().collect();
     let k = edges.len();
     let is_short = |e: &crate::geometry::Edge| e.length_m < 2.0 * fingertip_radius_m;
+    // The contour's turn from edge `a` into edge `b`: (cross, dot) of their directions,
+    // positive cross at a convex (left-turning, CCW) vertex.
+    let turn_of = |a: &crate::geometry::Edge, b: &crate::geometry::Edge| {
+        let (d0, d1) = (a.end - a.start, b.end - b.start);
+        (d0.x * d1.y - d0.y * d1.x, d0.dot(&d1))
+    };
     for (segment, e) in edges.iter().enumerate() {
         let prev = &edges[(segment + k - 1) % k];
         if vertex_max_turn_rad > 0.0 && (is_short(prev) || is_short(e)) {
-            let (d0, d1) = (prev.end - prev.start, e.end - e.start);
-            let turn = (d0.x * d1.y - d0.y * d1.x).atan2(d0.dot(&d1));
+            let (cross, dot) = turn_of(prev, e);
+            let turn = cross.atan2(dot);
             let bisector = prev.inward_normal + e.inward_normal;
             if turn > 0.0 && turn <= vertex_max_turn_rad && bisector.norm() > 1e-9 {
                 let n = bisector.normalize();
@@ -125,14 +131,10 @@ pub fn grasp_regions(
             // however short the face: its midpoint is a contact on the face's normal,
             // at least f_r / 2 from either corner.
             let next = &edges[(segment + 1) % k];
-            let left_turn = |a: &crate::geometry::Edge, b: &crate::geometry::Edge| {
-                let (d0, d1) = (a.end - a.start, b.end - b.start);
-                d0.x * d1.y - d0.y * d1.x > 0.0
-            };
             if vertex_max_turn_rad > 0.0
                 && e.length_m >= fingertip_radius_m
-                && left_turn(prev, e)
-                && left_turn(e, next)
+                && turn_of(prev, e).0 > 0.0
+                && turn_of(e, next).0 > 0.0
             {
                 let mid = nalgebra::center(&e.start, &e.end);
                 regions.push(GraspRegion {

@@ -96,6 +96,15 @@ impl Default for RobustParams {
     }
 }
 
+impl RobustParams {
+    /// The σ the planner ranks under, when it ranks robustly at all (samples drawn and a
+    /// positive σ); `None` leaves the seed's ranking.
+    pub fn active_sigma_m(&self) -> Option<f64> {
+        let sigma_m = self.sigma_m.unwrap_or(0.0);
+        (self.samples > 0 && sigma_m > 0.0).then_some(sigma_m)
+    }
+}
+
 /// A grasp's quality under positioning error.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RobustQuality {
@@ -119,6 +128,14 @@ pub struct RobustQuality {
     /// key (an unreachable or too weak sample fails the trial outright, where a lower ε
     /// that still covers the load does not).
     pub p_success: f64,
+}
+
+impl RobustQuality {
+    /// The planner's robust order, higher first: the chance to hold, then the expected ε
+    /// among equals.
+    pub fn rank_key(&self) -> (f64, f64) {
+        (self.p_success, self.expected_epsilon)
+    }
 }
 
 /// The offsets of a robust evaluation, drawn once: `samples` × 3 fingers, each a

@@ -238,8 +238,7 @@ fn plan_and_place(
     }
     // Only a robustly ranked map says what moving buys (the chance to hold under the
     // positioning error); without one (σ = 0) the fixed palm's plan stands.
-    let robust = params.robust.samples > 0 && params.robust.sigma_m.is_some_and(|s| s > 0.0);
-    if !robust {
+    if params.robust.active_sigma_m().is_none() {
         return Ok((map, palm));
     }
     let best = map.best_grasps().next();
@@ -276,9 +275,7 @@ pub fn ranks_above(a: &GraspMap, b: &GraspMap) -> bool {
         return a.best_grasps().next().is_some() && b.best_grasps().next().is_none();
     };
     match (ga.robust, gb.robust) {
-        (Some(ra), Some(rb)) => {
-            (ra.p_success, ra.expected_epsilon) > (rb.p_success, rb.expected_epsilon)
-        }
+        (Some(ra), Some(rb)) => ra.rank_key() > rb.rank_key(),
         _ => ga.score.unwrap_or(f64::NEG_INFINITY) > gb.score.unwrap_or(f64::NEG_INFINITY),
     }
 }
