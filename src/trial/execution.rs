@@ -160,6 +160,24 @@ fn follow_steps(paths: &[Option<FingerPath>; FINGER_COUNT], speed_m_s: f64, dt: 
     ((longest / speed_m_s + SERVO_SLACK_S) / dt).ceil() as u64 + 1
 }
 
+/// A move's first leg is skipped when it would back out less than this, metres: a finger
+/// that backed off a touch sits at the next start's level but for the depth the touch's
+/// match re-estimated (hundredths of a millimetre), and a finger that backed off into a
+/// joint limit could not take even that step, so its every next move was refused
+/// (development half, convex_004_image, seed 2, traced: a probe's finger kept there).
+const OUT_LEG_MIN_M: f64 = 0.1e-3;
+
+/// Where a finger at `now` backs out to along the inward `normal` before crossing to a
+/// move's `start`: the start's level, unless it is already (all but) there or behind it.
+fn out_of_surface(now: Point2<f64>, start: Point2<f64>, normal: Vector2<f64>) -> Point2<f64> {
+    let depth_m = (now - start).dot(&normal);
+    if depth_m > OUT_LEG_MIN_M {
+        now - normal * depth_m
+    } else {
+        now
+    }
+}
+
 /// Each finger's progress through a move ([`Execution::follow`]); on the stack, so a
 /// move allocates nothing per step (but a stall's reason).
 struct FollowState {
@@ -333,7 +351,7 @@ impl<'m> Execution<'m> {
     pub fn can_move_to(&self, finger: usize, target: &PlannedContact, back_m: f64) -> bool {
         let now = self.commanded_tip[finger];
         let start = target.tip_at_contact - target.normal * back_m;
-        let out = now - target.normal * (now - start).dot(&target.normal).max(0.0);
+        let out = out_of_surface(now, start, target.normal);
         let end = target.tip_at_contact + target.normal * back_m;
         let mut q = self.command[finger];
         for (a, b) in [(now, out), (out, start), (start, end)] {
@@ -430,7 +448,7 @@ impl<'m> Execution<'m> {
             let start = c.tip_at_contact - c.normal * back_m;
             // First back out along the normal to the start's level (a finger that went
             // past a vertex is beside the object), then across, then in.
-            let out = now - c.normal * (now - start).dot(&c.normal).max(0.0);
+            let out = out_of_surface(now, start, c.normal);
             let seg = |from, to, guarded| Segment { from, to, guarded };
             paths[i] = Some(FingerPath {
                 // The legs across and in stop at a touch: an unexpected contact on the way
