@@ -1,12 +1,16 @@
 //! The palm placed over a planned grasp (`[hand] palm_placement = "grasp"`): moving never
 //! gives a plan the planner ranks lower, an object off the palm's centre gets a palm moved
-//! towards it and a better chance to hold, and the trial executes where the plan put the
-//! palm.
+//! towards it and a better chance to hold, a palm turned for a grasp puts each finger's
+//! base behind its contact, and the trial executes where the plan put the palm.
 
 mod common;
 
 use grasplab::model::{Model, PalmPlacement};
-use grasplab::trial::{LoopMode, NoObserver, RunConfig, plan_from_camera, ranks_above, run_trial};
+use grasplab::planner::Contact;
+use grasplab::trial::{
+    LoopMode, NoObserver, RunConfig, palm_facing, plan_from_camera, ranks_above, run_trial,
+};
+use nalgebra::{Point2, Vector2};
 
 /// The box at `object_mm` with the palm at the origin, planned under σ = `sigma_mm`.
 fn scene(object_mm: [f64; 2], sigma_mm: f64, placement: &str) -> Model {
@@ -71,14 +75,10 @@ fn an_object_off_the_palm_gets_the_palm_moved_towards_it() {
         moved.norm() * 1e3
     );
     // Towards the object: the move points at it within 45°.
-    let to_object = nalgebra::Vector2::new(object_mm[0], object_mm[1]).normalize();
+    let to_object = Vector2::new(object_mm[0], object_mm[1]).normalize();
     assert!(
         moved.normalize().dot(&to_object) > 45f64.to_radians().cos(),
         "palm moved to {moved:?}, away from the object at {object_mm:?} mm"
-    );
-    assert_eq!(
-        p.palm_pose.angle_rad, placed.hand.palm_pose.angle_rad,
-        "palm turned"
     );
     assert!(
         best_p_success(&p.map) > best_p_success(&f.map),
@@ -111,6 +111,12 @@ fn the_trial_executes_where_the_plan_put_the_palm() {
         (palm_mm[0] - want.x).abs() < 1e-9 && (palm_mm[1] - want.y).abs() < 1e-9,
         "trial palm {palm_mm:?} mm, plan {want:?} mm"
     );
+    let palm_deg = json["grasp"]["palm_deg"].as_f64().unwrap();
+    assert!(
+        (palm_deg - cam.palm_pose.angle_rad.to_degrees()).abs() < 1e-9,
+        "trial palm {palm_deg}°, plan {}°",
+        cam.palm_pose.angle_rad.to_degrees()
+    );
     // The fingers reached the grasp from there: the trial got past the approach.
     assert!(
         !matches!(
@@ -121,4 +127,41 @@ fn the_trial_executes_where_the_plan_put_the_palm() {
         r.hold.cause,
         r.hold.detail
     );
+}
+
+#[test]
+fn a_palm_turned_for_a_grasp_puts_each_finger_base_behind_its_contact() {
+    let model = scene([0.0, 0.0], 3.0, "grasp");
+    let hand = &model.hand.model;
+    let base_rad: Vec<f64> = hand
+        .fingers
+        .iter()
+        .map(|f| f.base_in_palm.y.atan2(f.base_in_palm.x))
+        .collect();
+    let centre = Point2::new(0.004, -0.002);
+    for turn_deg in [0.0f64, 25.0, -70.0, 100.0] {
+        // Contacts on a circle about `centre`, listed out of the fingers' order, each with
+        // its outward normal where a base turned by `turn_deg` points.
+        let contacts: [Contact; 3] = [2usize, 0, 1].map(|k| {
+            let a = base_rad[k] + turn_deg.to_radians();
+            let out = Vector2::new(a.cos(), a.sin());
+            Contact::new(centre + out * 0.02, -out)
+        });
+        let pose = palm_facing(hand, &contacts, 0.3);
+        let tips = contacts.map(|c| c.fingertip_centre(hand.fingertip_radius_m).coords);
+        let want = (tips[0] + tips[1] + tips[2]) / 3.0;
+        assert!((pose.translation - want).norm() < 1e-12, "centre {pose:?}");
+        // Every contact's outward normal has a finger base in its direction.
+        for c in &contacts {
+            let out = -c.inward_normal;
+            let best = base_rad
+                .iter()
+                .map(|b| {
+                    let d = Vector2::new((b + pose.angle_rad).cos(), (b + pose.angle_rad).sin());
+                    d.dot(&out)
+                })
+                .fold(f64::MIN, f64::max);
+            assert!(best > 1.0 - 1e-9, "turn {turn_deg}°: palm at {pose:?}");
+        }
+    }
 }

@@ -58,6 +58,8 @@ pub struct HandFeasibility {
     object: Vec<Point2<f64>>,
     /// Whether a contact's approach corridor is clear, by the contact's bits.
     corridor: RefCell<HashMap<[u64; 4], bool>>,
+    /// Whether the fingers' reach is asked at all ([`HandFeasibility::ignoring_reach`]).
+    reach_checked: bool,
 }
 
 /// How far a fingertip may dip into the object's outline before its path counts as
@@ -87,7 +89,17 @@ impl HandFeasibility {
             reach: RefCell::new(HashMap::new()),
             object: Vec::new(),
             corridor: RefCell::new(HashMap::new()),
+            reach_checked: true,
         }
+    }
+
+    /// The same check without the fingers' reach: what a hand could do wherever its palm
+    /// were put. The fingertips' way in (along the contact normals, so independent of the
+    /// palm) and their spacing are still checked. The palm placement plans with it to find
+    /// the grasp the object itself affords best, then places the palm for that grasp.
+    pub fn ignoring_reach(mut self) -> Self {
+        self.reach_checked = false;
+        self
     }
 
     /// Also checks each fingertip's way in against the object's outline `vertices` (the
@@ -133,6 +145,9 @@ impl HandFeasibility {
     /// Whether finger `i` can approach the contact at fingertip centre `tip` (world)
     /// along inward normal `n`, answered once per distinct contact.
     fn reachable(&self, i: usize, tip: Point2<f64>, n: Vector2<f64>) -> bool {
+        if !self.reach_checked {
+            return true;
+        }
         let key = (i, [tip.x, tip.y, n.x, n.y].map(f64::to_bits));
         if let Some(&ok) = self.reach.borrow().get(&key) {
             return ok;
@@ -183,6 +198,9 @@ impl GraspFeasibility for HandFeasibility {
             if self.outline_distance(start, start) < r - CORRIDOR_TOLERANCE_M {
                 return false;
             }
+        }
+        if !self.reach_checked {
+            return true;
         }
         let n = self.frame_in_world.transform_vector(contact.inward_normal);
         let tip = self

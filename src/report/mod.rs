@@ -687,18 +687,21 @@ pub fn camera_plan_text(model: &Model, cam: &crate::trial::CameraPlan) -> String
     ) + &palm_text(model, cam)
 }
 
-/// A line on where the plan put the palm, when it moved it (`palm_placement = "grasp"`).
+/// A line on where the plan put the palm, when it moved or turned it
+/// (`palm_placement = "grasp"`).
 fn palm_text(model: &Model, cam: &crate::trial::CameraPlan) -> String {
-    let (was, now) = (model.hand.palm_pose.translation, cam.palm_pose.translation);
+    let (was, now) = (model.hand.palm_pose, cam.palm_pose);
     if was == now {
         return String::new();
     }
     format!(
-        "palm placed over the grasp: ({:.2}, {:.2}) mm (the scene's: ({:.2}, {:.2}) mm)\n",
-        now.x * 1e3,
-        now.y * 1e3,
-        was.x * 1e3,
-        was.y * 1e3
+        "palm placed over the grasp: ({:.2}, {:.2}) mm, {:.1}° (the scene's: ({:.2}, {:.2}) mm, {:.1}°)\n",
+        now.translation.x * 1e3,
+        now.translation.y * 1e3,
+        now.angle_rad.to_degrees(),
+        was.translation.x * 1e3,
+        was.translation.y * 1e3,
+        was.angle_rad.to_degrees()
     )
 }
 

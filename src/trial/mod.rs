@@ -41,7 +41,7 @@ pub use outcome::{
 pub use perturbation::{RunConfig, TrialErrors, TrialSetup};
 pub use plan::{
     CameraPlan, PipelineError, assign_fingers, evaluate_scene_grasp, feasibility_with_palm,
-    grasp_from_world_contacts, plan_from_camera, plan_true_polygon, plan_with_camera,
+    grasp_from_world_contacts, palm_facing, plan_from_camera, plan_true_polygon, plan_with_camera,
     plan_with_camera_timed, predict_hold, predicted_epsilon, ranks_above, render_scene,
     world_feasibility,
 };

@@ -218,13 +218,19 @@ const PALM_MOVE_MIN_M: f64 = 0.5e-3;
 
 /// Plans with the scene's palm and, when the scene lets the palm move
 /// ([`crate::model::PalmPlacement::Grasp`]), the planner ranks robustly and the best grasp
-/// fails on some of its samples, once more with the palm centred on the best grasp's
-/// fingertip centres (on the object's centre of mass when nothing was found). The
-/// fingers' workspace is a ring about the palm, so a grasp off the palm's centre leaves
-/// some finger at the edge of its reach, where the positioning error makes it
-/// unreachable. The second map is kept only when its best grasp ranks strictly higher by
-/// the map's own order ([`ranks_above`]), so moving never trades a grasp for a
-/// worse one.
+/// fails on some of its samples, plans again for two other palm poses and keeps the plan
+/// whose best grasp ranks highest by the map's own order ([`ranks_above`]; the scene's
+/// palm on a tie), so placing never trades a grasp for a worse one:
+///
+/// - the palm moved (not turned) to the centroid of the best grasp's fingertip centres (on
+///   the object's centre of mass when nothing was found): the fingers' workspace is a ring
+///   about the palm, so a grasp off the palm's centre leaves some finger at the edge of
+///   its reach, where the positioning error makes it unreachable;
+/// - the palm placed for the grasp the object itself affords best, planned without the
+///   fingers' reach ([`HandFeasibility::ignoring_reach`]): centred on its fingertips and
+///   turned so that each finger's base lies behind its contact ([`palm_facing`]). The
+///   scene's palm may admit only grasps that the object makes poor (a long tool whose
+///   blade the fixed fingers cannot surround), which no move alone repairs.
 fn plan_and_place(
     model: &Model,
     input: &crate::planner::PlannerInput,
@@ -247,24 +253,97 @@ fn plan_and_place(
     if best.is_some_and(|g| g.robust.is_some_and(|r| r.p_success >= 1.0)) {
         return Ok((map, palm));
     }
+    let r = model.hand.model.fingertip_radius_m;
     let centre = match best {
-        Some(g) => {
-            let r = model.hand.model.fingertip_radius_m;
-            let tips = map.grasp_contacts(g).map(|c| c.fingertip_centre(r).coords);
-            nalgebra::Point2::from((tips[0] + tips[1] + tips[2]) / 3.0)
-        }
+        Some(g) => fingertip_centroid(&map.grasp_contacts(g), r),
         None => input.com,
     };
-    if (centre.coords - palm.translation).norm() < PALM_MOVE_MIN_M {
-        return Ok((map, palm));
+    let mut candidates = vec![Pose2::new(centre.coords, palm.angle_rad)];
+    // The grasp the object affords: every selected grasp is a candidate (up to a cap), as
+    // the seed's score, which preselects the robust candidates of a map, favours focus
+    // points near the centre of mass and may leave the robust ones out (development half,
+    // tool_020: the most robust of the seed's best 200 held on 33 % of its samples, the
+    // most robust of all on 97 %). Fewer samples suffice here: the palm pose it suggests
+    // is planned again in full and kept only when it ranks higher.
+    let mut free_params = params.clone();
+    free_params.robust.candidates = FREE_MAP_CANDIDATES.max(params.robust.candidates);
+    free_params.robust.samples = FREE_MAP_SAMPLES.min(params.robust.samples);
+    let free = crate::planner::plan(input, &free_params, &hand_at(palm).ignoring_reach())?;
+    if let Some(g) = free.best_grasps().next() {
+        candidates.push(palm_facing(
+            &model.hand.model,
+            &free.grasp_contacts(g),
+            palm.angle_rad,
+        ));
     }
-    let moved = Pose2::new(centre.coords, palm.angle_rad);
-    let there = crate::planner::plan(input, params, &hand_at(moved))?;
-    Ok(if ranks_above(&there, &map) {
-        (there, moved)
-    } else {
-        (map, palm)
-    })
+    let mut chosen = (map, palm);
+    for pose in candidates {
+        let moved = (pose.translation - palm.translation).norm() >= PALM_MOVE_MIN_M
+            || crate::geometry::wrap_angle(pose.angle_rad - palm.angle_rad).abs()
+                >= PALM_TURN_MIN_RAD;
+        if !moved {
+            continue;
+        }
+        let there = crate::planner::plan(input, params, &hand_at(pose))?;
+        if ranks_above(&there, &chosen.0) {
+            chosen = (there, pose);
+        }
+    }
+    Ok(chosen)
+}
+
+/// How many of the seed's best candidates the reach-free map ranks robustly.
+const FREE_MAP_CANDIDATES: usize = 2000;
+
+/// Monte-Carlo samples per grasp of the reach-free map.
+const FREE_MAP_SAMPLES: usize = 16;
+
+/// Palm turns smaller than this are not planned again for, radians.
+const PALM_TURN_MIN_RAD: f64 = 0.5_f64.to_radians();
+
+/// The centroid of a grasp's fingertip centres.
+fn fingertip_centroid(contacts: &[Contact; 3], fingertip_radius_m: f64) -> nalgebra::Point2<f64> {
+    let tips = contacts.map(|c| c.fingertip_centre(fingertip_radius_m).coords);
+    nalgebra::Point2::from((tips[0] + tips[1] + tips[2]) / 3.0)
+}
+
+/// A palm pose for `contacts` (world): centred on their fingertips and turned so that the
+/// fingers' bases, seen from the palm's centre, point as nearly as they can along the
+/// contacts' outward normals, where each finger approaches from. Of the finger orders
+/// that keep the contacts' cyclic order about the centroid, the one whose directions
+/// agree best (the longest resultant of the angle differences) sets the turn, their
+/// circular mean. `current_rad` is kept when the directions say nothing (no resultant).
+pub fn palm_facing(
+    hand: &crate::model::HandModel,
+    contacts: &[Contact; 3],
+    current_rad: f64,
+) -> Pose2 {
+    let centre = fingertip_centroid(contacts, hand.fingertip_radius_m);
+    let base_rad: Vec<f64> = hand
+        .fingers
+        .iter()
+        .map(|f| f.base_in_palm.y.atan2(f.base_in_palm.x))
+        .collect();
+    let outward_rad = contacts.map(|c| (-c.inward_normal.y).atan2(-c.inward_normal.x));
+    // Fingers in counter-clockwise order of their bases, contacts in that of their normals.
+    let mut fingers: Vec<usize> = (0..base_rad.len()).collect();
+    fingers.sort_by(|&a, &b| base_rad[a].total_cmp(&base_rad[b]));
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| outward_rad[a].total_cmp(&outward_rad[b]));
+    let mut best: Option<(f64, f64)> = None;
+    for shift in 0..order.len() {
+        let (mut sx, mut sy) = (0.0, 0.0);
+        for (k, &f) in fingers.iter().take(order.len()).enumerate() {
+            let d = outward_rad[order[(k + shift) % order.len()]] - base_rad[f];
+            sx += d.cos();
+            sy += d.sin();
+        }
+        let len = sx.hypot(sy);
+        if len > 1e-9 && best.is_none_or(|(l, _)| len > l) {
+            best = Some((len, sy.atan2(sx)));
+        }
+    }
+    Pose2::new(centre.coords, best.map_or(current_rad, |(_, a)| a))
 }
 
 /// Whether `a`'s best grasp ranks strictly above `b`'s by the planner's order: the chance

@@ -63,6 +63,11 @@ pub enum GraspOrigin {
         /// Where the palm was for the grasp (world, mm): the scene's, or where
         /// `palm_placement = "grasp"` moved it.
         palm_mm: [f64; 2],
+        /// The palm's angle for the grasp (world, degrees), likewise.
+        palm_deg: f64,
+        /// The planner's robust figures of the grasp (its chance to hold under the
+        /// positioning error, Dex-Net's robust metrics), when it ranked robustly.
+        robust: Option<Box<crate::planner::RobustQuality>>,
     },
     /// The planner found no feasible force-closure grasp: nothing was executed.
     NoneFound,
@@ -279,6 +284,8 @@ pub fn run_trial(
                     cam.palm_pose.translation.x * 1e3,
                     cam.palm_pose.translation.y * 1e3,
                 ],
+                palm_deg: cam.palm_pose.angle_rad.to_degrees(),
+                robust: best.robust.map(Box::new),
             };
             let polygon = cam.features.polygon_world().ok();
             (cam.frame, polygon, planned, forces, origin)
