@@ -262,9 +262,12 @@ fn plan_and_place(
     // The grasp the object affords: every selected grasp is a candidate (up to a cap), as
     // the seed's score, which preselects the robust candidates of a map, favours focus
     // points near the centre of mass and may leave the robust ones out (development half,
-    // tool_020: the most robust of the seed's best 200 held on 33 % of its samples, the
-    // most robust of all on 97 %). Fewer samples suffice here: the palm pose it suggests
-    // is planned again in full and kept only when it ranks higher.
+    // tool_020, 64 samples: the most robust of the seed's best 200 held on 33 % of its
+    // samples, the most robust of all on 97 %). Fewer samples are taken here, as the palm
+    // pose it suggests is planned again in full and kept only when it ranks higher; on
+    // the development half (seeds 1–4) 2000 × 16 did as well as every candidate × 64,
+    // though with 16 samples many grasps tie at every sample held and tool_020's palm is
+    // no longer turned.
     let mut free_params = params.clone();
     free_params.robust.candidates = FREE_MAP_CANDIDATES.max(params.robust.candidates);
     free_params.robust.samples = FREE_MAP_SAMPLES.min(params.robust.samples);
