@@ -173,12 +173,7 @@ pub fn after_touch(
 }
 
 /// A contact normal more than this far from the planned one is not on the planned face.
-/// On a curved outline the camera polygon's chord turns from the true normal by half the
-/// arc it spans, so 10° took many faces for vertices (a wrench's head: 28 of 168 tool
-/// first touches of the development half) and probed instead of using the match; 20°
-/// kept 1274 of 1280 closed-loop outcomes there (seeds 1–4, σ = 3 mm) and turned the
-/// other 6 to held.
-const FACE_TOLERANCE_RAD: f64 = 0.35;
+const FACE_TOLERANCE_RAD: f64 = 0.17;
 
 /// What the frame of finger `finger`'s last touch says, matched at the pad pose the hand
 /// believes: the step to record (the match, and the hand's estimate of its contact's error
