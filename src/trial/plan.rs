@@ -313,9 +313,10 @@ fn fingertip_centroid(contacts: &[Contact; 3], fingertip_radius_m: f64) -> nalge
 /// A palm pose for `contacts` (world): centred on their fingertips and turned so that the
 /// fingers' bases, seen from the palm's centre, point as nearly as they can along the
 /// contacts' outward normals, where each finger approaches from. Of the finger orders
-/// that keep the contacts' cyclic order about the centroid, the one whose directions
-/// agree best (the longest resultant of the angle differences) sets the turn, their
-/// circular mean. `current_rad` is kept when the directions say nothing (no resultant).
+/// that keep the cyclic order of those normals (fingers taken counter-clockwise by their
+/// bases), the one whose directions agree best (the longest resultant of the angle
+/// differences) sets the turn, their circular mean. `current_rad` is kept when the
+/// directions say nothing (no resultant).
 pub fn palm_facing(
     hand: &crate::model::HandModel,
     contacts: &[Contact; 3],
