@@ -4,6 +4,8 @@
 use nalgebra::{Point2, Vector2};
 use thiserror::Error;
 
+use std::f64::consts::{PI, SQRT_2};
+
 use crate::geometry::{Pose2, wrap_angle};
 use crate::model::{FingerModel, MAX_JOINTS};
 
@@ -141,7 +143,18 @@ impl FingerChain {
 
     /// Both elbow solutions with the distal links at world angle `psi`.
     fn solve_fixed_distal(&self, tip: Point2<f64>, psi: f64) -> Result<[JointAngles; 2], f64> {
-        let dir = Vector2::new(psi.cos(), psi.sin());
+        self.solve_fixed_distal_dir(tip, psi, Vector2::new(psi.cos(), psi.sin()))
+    }
+
+    /// [`Self::solve_fixed_distal`] with `dir` = (cos ψ, sin ψ) given: a path at one distal
+    /// angle computes it once.
+    #[inline]
+    fn solve_fixed_distal_dir(
+        &self,
+        tip: Point2<f64>,
+        psi: f64,
+        dir: Vector2<f64>,
+    ) -> Result<[JointAngles; 2], f64> {
         let distal: f64 = self.lengths_m[2..self.n].iter().sum();
         let wrist = tip - distal * dir;
         let (l1, l2) = (self.lengths_m[0], self.lengths_m[1]);
@@ -152,11 +165,16 @@ impl FingerChain {
         if !(-1.0..=1.0).contains(&cos_e) {
             return Err(r);
         }
+        // The two branches are mirror images: sin is odd, cos even and atan2 odd in y in
+        // IEEE libms (sign handled apart from the magnitude), so the second branch's
+        // angles are negations, bit for bit, and the trigonometry is done once.
+        let e = cos_e.acos();
+        let (sin_e, cos_e) = e.sin_cos();
+        let towards_wrist = d.y.atan2(d.x);
+        let beta = (l2 * sin_e).atan2(l1 + l2 * cos_e);
         let mut out = [[0.0; MAX_JOINTS]; 2];
-        for (k, sign) in [1.0, -1.0].into_iter().enumerate() {
-            let e = sign * cos_e.acos();
-            let a1 = d.y.atan2(d.x) - (l2 * e.sin()).atan2(l1 + l2 * e.cos());
-            let q = &mut out[k];
+        for (q, (e, beta)) in out.iter_mut().zip([(e, beta), (-e, -beta)]) {
+            let a1 = towards_wrist - beta;
             q[0] = wrap_angle(a1 - self.base_angle_rad);
             q[1] = wrap_angle(e);
             let mut prev = a1 + e;
@@ -178,19 +196,33 @@ impl FingerChain {
         psi_rad: f64,
         reference: &JointAngles,
     ) -> Result<IkSolution, IkError> {
+        let dir = Vector2::new(psi_rad.cos(), psi_rad.sin());
+        self.inverse_at_distal_dir(tip, psi_rad, dir, reference)
+    }
+
+    /// [`Self::inverse_at_distal_angle`] with `dir` = (cos ψ, sin ψ) given.
+    #[inline]
+    fn inverse_at_distal_dir(
+        &self,
+        tip: Point2<f64>,
+        psi_rad: f64,
+        dir: Vector2<f64>,
+        reference: &JointAngles,
+    ) -> Result<IkSolution, IkError> {
         if self.n == 2 {
-            let dir = Vector2::new(psi_rad.cos(), psi_rad.sin());
             return self.inverse(tip, dir, Some(reference));
         }
-        let sols = self.solve_fixed_distal(tip, psi_rad).map_err(|r| {
-            let reach_max = self.lengths_m[0] + self.lengths_m[1];
-            let reach_min = (self.lengths_m[0] - self.lengths_m[1]).abs();
-            IkError::OutOfReach {
-                distance_mm: r * 1e3,
-                min_mm: reach_min * 1e3,
-                max_mm: reach_max * 1e3,
-            }
-        })?;
+        let sols = self
+            .solve_fixed_distal_dir(tip, psi_rad, dir)
+            .map_err(|r| {
+                let reach_max = self.lengths_m[0] + self.lengths_m[1];
+                let reach_min = (self.lengths_m[0] - self.lengths_m[1]).abs();
+                IkError::OutOfReach {
+                    distance_mm: r * 1e3,
+                    min_mm: reach_min * 1e3,
+                    max_mm: reach_max * 1e3,
+                }
+            })?;
         let mut best: Option<(f64, JointAngles)> = None;
         let mut closest: Option<(usize, f64)> = None;
         for q in sols {
@@ -258,16 +290,34 @@ impl FingerChain {
         approach: Vector2<f64>,
         step_m: f64,
     ) -> Result<IkSolution, IkError> {
+        self.straight_path_with(start, end, approach, step_m, true)
+    }
+
+    /// [`Self::straight_path`], with `certify` false always walking the path (the
+    /// reference the certificate is tested against).
+    fn straight_path_with(
+        &self,
+        start: Point2<f64>,
+        end: Point2<f64>,
+        approach: Vector2<f64>,
+        step_m: f64,
+        certify: bool,
+    ) -> Result<IkSolution, IkError> {
         let steps = ((end - start).norm() / step_m).ceil().max(1.0) as usize;
         let follow = |first: IkSolution| -> Result<IkSolution, IkError> {
             // At a fixed distal angle the wrist moves on a line, so its distance from the
             // base is convex along the path: the far end decides reach, and one solve there
             // spares the walk for most refused candidates.
-            self.inverse_at_distal_angle(end, first.distal_angle_rad, &first.angles)?;
+            let psi = first.distal_angle_rad;
+            let dir = Vector2::new(psi.cos(), psi.sin());
+            self.inverse_at_distal_dir(end, psi, dir, &first.angles)?;
+            if certify && self.path_certified(start, end, psi, dir, &first.angles, steps) {
+                return Ok(first);
+            }
             let mut q = first.angles;
             for k in 1..=steps {
                 let p = start + (end - start) * (k as f64 / steps as f64);
-                let sol = self.inverse_at_distal_angle(p, first.distal_angle_rad, &q)?;
+                let sol = self.inverse_at_distal_dir(p, psi, dir, &q)?;
                 if branch_jump(&q, &sol.angles) {
                     return Err(IkError::BranchJump);
                 }
@@ -314,6 +364,51 @@ impl FingerChain {
             }
         }
         Err(first_err.unwrap_or(IkError::BranchJump))
+    }
+
+    /// Whether the walk of [`Self::straight_path`] from the preshape `first` (at `start`,
+    /// distal direction `dir` = (cos ψ, sin ψ)) over `steps` equal steps to `end` is
+    /// certain to pass, shown without walking it; `false` means "walk it", not "it fails".
+    ///
+    /// At a fixed distal angle the wrist moves on a segment. On any piece of it the
+    /// distance r from the base is convex, so its range is exact (ends and nearest point),
+    /// and with it the elbow angle's range (|q₂| = acos of a function increasing in r).
+    /// The elbow angle bounds the two-link Jacobian away from singular,
+    /// ‖J⁻¹‖ ≤ ‖J‖_F / (l₁l₂ sin e): a bound L on the shoulder's and elbow's rate per metre
+    /// of wrist travel (the distal joint's is √2·L). With it a piece is certified when the
+    /// shoulder and distal angles at its midpoint clear their limits by L·(half its
+    /// length), a walk step h moves the finger at most √2·L·h (no jump), and the other
+    /// branch stays farther than √3·L·h (the walk keeps the branch). A piece that fails is
+    /// halved, down to [`CERTIFY_DEPTH`] halvings. The checks hold with a margin far above
+    /// rounding, so a certified path is one the walk accepts; anything else is walked.
+    fn path_certified(
+        &self,
+        start: Point2<f64>,
+        end: Point2<f64>,
+        psi: f64,
+        dir: Vector2<f64>,
+        first: &JointAngles,
+        steps: usize,
+    ) -> bool {
+        if self.n < 3 || first[1] == 0.0 {
+            return false;
+        }
+        let [lo, hi] = self.limits_rad[0];
+        let [lo2, hi2] = self.limits_rad[2];
+        // Limits that reach ±π would let the wrapped angles jump between checked points.
+        if lo <= -PI || hi >= PI || lo2 <= -PI || hi2 >= PI {
+            return false;
+        }
+        let path = CertifyPath {
+            chain: self,
+            start,
+            end,
+            psi,
+            dir,
+            branch: usize::from(first[1] < 0.0),
+            steps,
+        };
+        path.certify(0.0, 1.0, CERTIFY_DEPTH)
     }
 
     /// Inverse kinematics: joint angles that put the fingertip centre at `tip` with the
@@ -418,8 +513,128 @@ impl FingerChain {
 /// Whether going from joint angles `a` to `b` in one small step of a path jumps (the IK
 /// switched elbow branch): the servo would swing the finger through the workspace.
 pub fn branch_jump(a: &JointAngles, b: &JointAngles) -> bool {
-    // A path step is well under a millimetre; 0.2 rad of a joint is centimetres.
-    a.iter().zip(b).any(|(x, y)| wrap_angle(y - x).abs() > 0.2)
+    a.iter()
+        .zip(b)
+        .any(|(x, y)| wrap_angle(y - x).abs() > BRANCH_JUMP_RAD)
+}
+
+/// A joint change per path step beyond this is a branch jump: a path step is well under a
+/// millimetre, and 0.2 rad of a joint is centimetres.
+const BRANCH_JUMP_RAD: f64 = 0.2;
+
+/// How often [`FingerChain::path_certified`] may halve a piece of the path.
+const CERTIFY_DEPTH: u32 = 4;
+
+/// Far above the rounding of the angles compared (radians, or cosines).
+const CERTIFY_MARGIN: f64 = 1e-9;
+
+/// One approach path being certified piece by piece ([`FingerChain::path_certified`]).
+struct CertifyPath<'a> {
+    chain: &'a FingerChain,
+    start: Point2<f64>,
+    end: Point2<f64>,
+    psi: f64,
+    dir: Vector2<f64>,
+    /// 0 for the elbow branch with q₂ > 0, 1 for q₂ < 0.
+    branch: usize,
+    /// The walk's steps from `start` to `end`.
+    steps: usize,
+}
+
+impl CertifyPath<'_> {
+    /// The fingertip centre at path parameter `t` (0 at `start`, 1 at `end`).
+    fn at(&self, t: f64) -> Point2<f64> {
+        self.start + (self.end - self.start) * t
+    }
+
+    /// The wrist's distance range from the base over the path's piece `[t0, t1]`: exact,
+    /// as the distance is convex along a segment.
+    fn wrist_range(&self, t0: f64, t1: f64) -> (f64, f64) {
+        let c = self.chain;
+        let distal: f64 = c.lengths_m[2..c.n].iter().sum();
+        let w0 = self.at(t0) - distal * self.dir - c.base_in_world;
+        let dw = self.at(t1) - self.at(t0);
+        let len2 = dw.norm_squared();
+        let t_near = if len2 > 0.0 {
+            (-w0.dot(&dw) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let r_lo = (w0 + t_near * dw).norm();
+        let r_hi = w0.norm().max((w0 + dw).norm());
+        (r_lo, r_hi)
+    }
+
+    /// The elbow's |q₂| range over a wrist distance range, or `None` out of reach.
+    fn elbow_range(&self, (r_lo, r_hi): (f64, f64)) -> Option<(f64, f64)> {
+        let (l1, l2) = (self.chain.lengths_m[0], self.chain.lengths_m[1]);
+        let cos_elbow = |r: f64| (r * r - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+        let (c_lo, c_hi) = (cos_elbow(r_lo), cos_elbow(r_hi));
+        if c_lo < -1.0 + CERTIFY_MARGIN || c_hi > 1.0 - CERTIFY_MARGIN {
+            return None;
+        }
+        Some((c_hi.acos(), c_lo.acos()))
+    }
+
+    /// Whether every walk point of the piece `[t0, t1]` keeps the branch within limits
+    /// without a jump, halving the piece up to `depth` times.
+    fn certify(&self, t0: f64, t1: f64, depth: u32) -> bool {
+        match self.piece(t0, t1) {
+            Some(true) => true,
+            Some(false) if depth > 0 => {
+                let mid = 0.5 * (t0 + t1);
+                self.certify(t0, mid, depth - 1) && self.certify(mid, t1, depth - 1)
+            }
+            _ => false,
+        }
+    }
+
+    /// `Some(true)`: the piece `[t0, t1]` is certified; `Some(false)`: not at this length
+    /// (a shorter piece may be); `None`: no piece can be (the elbow leaves its limits or
+    /// reach, or passes a singular pose).
+    fn piece(&self, t0: f64, t1: f64) -> Option<bool> {
+        let c = self.chain;
+        let (l1, l2) = (c.lengths_m[0], c.lengths_m[1]);
+        let (e_small, e_large) = self.elbow_range(self.wrist_range(t0, t1))?;
+        let [lo, hi] = c.limits_rad[1];
+        let (q_min, q_max) = if self.branch == 0 {
+            (e_small, e_large)
+        } else {
+            (-e_large, -e_small)
+        };
+        if q_min < lo + CERTIFY_MARGIN || q_max > hi - CERTIFY_MARGIN {
+            return None;
+        }
+        // A walk step ending in this piece starts at most one step before it: the rate and
+        // the branch gap are bounded over the piece widened by a step (within the path).
+        let dt = 1.0 / self.steps as f64;
+        let wide = self.wrist_range((t0 - dt).max(0.0), (t1 + dt).min(1.0));
+        let (w_small, w_large) = self.elbow_range(wide)?;
+        let sin_min = w_small.sin().min(w_large.sin());
+        if sin_min <= 1e-6 {
+            return None;
+        }
+        let rate = (wide.1 * wide.1 + l2 * l2).sqrt() / (l1 * l2 * sin_min);
+        let length_m = (self.end - self.start).norm();
+        let h = length_m * dt;
+        let branch_gap = (2.0 * w_small).min(2.0 * PI - 2.0 * w_large);
+        if SQRT_2 * rate * h >= BRANCH_JUMP_RAD - CERTIFY_MARGIN
+            || branch_gap <= 3f64.sqrt() * rate * h + CERTIFY_MARGIN
+        {
+            return Some(false);
+        }
+        let slack = rate * length_m * (t1 - t0) * 0.5 + CERTIFY_MARGIN;
+        let Ok(sols) = c.solve_fixed_distal_dir(self.at(0.5 * (t0 + t1)), self.psi, self.dir)
+        else {
+            return None;
+        };
+        let q = sols[self.branch];
+        let clear = |j: usize, slack: f64| {
+            let [lo, hi] = c.limits_rad[j];
+            q[j] >= lo + slack && q[j] <= hi - slack
+        };
+        Some(clear(0, slack) && clear(2, SQRT_2 * slack))
+    }
 }
 
 #[cfg(test)]
@@ -537,5 +752,105 @@ mod tests {
             let fd = (f.tip(&qp) - f.tip(&q)) / 1e-6;
             assert!((fd - jac[j]).norm() < 1e-6);
         }
+    }
+
+    /// The two-branch solve as it was written before its trigonometry was shared between
+    /// the branches: the reference the shared version must equal bit for bit.
+    fn solve_fixed_distal_reference(
+        f: &FingerChain,
+        tip: Point2<f64>,
+        psi: f64,
+    ) -> Result<[JointAngles; 2], f64> {
+        let dir = Vector2::new(psi.cos(), psi.sin());
+        let distal: f64 = f.lengths_m[2..f.n].iter().sum();
+        let wrist = tip - distal * dir;
+        let (l1, l2) = (f.lengths_m[0], f.lengths_m[1]);
+        let d = wrist - f.base_in_world;
+        let r2 = d.norm_squared();
+        let r = r2.sqrt();
+        let cos_e = (r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+        if !(-1.0..=1.0).contains(&cos_e) {
+            return Err(r);
+        }
+        let mut out = [[0.0; MAX_JOINTS]; 2];
+        for (k, sign) in [1.0, -1.0].into_iter().enumerate() {
+            let e: f64 = sign * cos_e.acos();
+            let a1 = d.y.atan2(d.x) - (l2 * e.sin()).atan2(l1 + l2 * e.cos());
+            let q = &mut out[k];
+            q[0] = wrap_angle(a1 - f.base_angle_rad);
+            q[1] = wrap_angle(e);
+            let mut prev = a1 + e;
+            for qi in q.iter_mut().take(f.n).skip(2) {
+                *qi = wrap_angle(psi - prev);
+                prev = psi;
+            }
+        }
+        Ok(out)
+    }
+
+    #[test]
+    fn the_shared_branch_trigonometry_gives_the_same_bits() {
+        // The speed-up relies on sin(−e) = −sin(e), cos(−e) = cos(e) and
+        // atan2(−y, x) = −atan2(y, x) exactly in this libm; a libm where they fail makes
+        // this test fail rather than move verdicts silently.
+        let f = finger();
+        let mut rng = crate::rng::SplitMix64::new(7);
+        let mut solved = 0;
+        for _ in 0..200_000 {
+            let tip = Point2::new(rng.uniform(-0.12, 0.12), rng.uniform(-0.1, 0.14));
+            let psi = rng.uniform(-7.0, 7.0);
+            let new = f.solve_fixed_distal(tip, psi);
+            let old = solve_fixed_distal_reference(&f, tip, psi);
+            match (new, old) {
+                (Ok(a), Ok(b)) => {
+                    solved += 1;
+                    for (x, y) in a.iter().flatten().zip(b.iter().flatten()) {
+                        assert_eq!(x.to_bits(), y.to_bits(), "tip {tip:?} psi {psi}");
+                    }
+                }
+                (Err(a), Err(b)) => assert_eq!(a.to_bits(), b.to_bits()),
+                (a, b) => panic!("tip {tip:?} psi {psi}: {a:?} against {b:?}"),
+            }
+        }
+        // Both outcomes were exercised.
+        assert!(solved > 20_000 && solved < 190_000, "{solved}");
+    }
+
+    #[test]
+    fn a_certified_path_is_one_the_walk_accepts() {
+        // Random approaches all over the workspace, fingers of several proportions and
+        // limits: the certificate may only skip walks that would pass, so both ways give
+        // the same preshape or the same error, and it must fire often enough to matter.
+        let mut rng = crate::rng::SplitMix64::new(11);
+        let (mut certified, mut passed, mut total) = (0, 0, 0);
+        for case in 0..40_000 {
+            let mut f = finger();
+            if case % 2 == 1 {
+                f.lengths_m = [0.045, 0.03, 0.018, 0.0];
+                f.limits_rad = [[-1.2, 1.9], [-2.1, 0.3], [-2.4, 2.4], [0.0; 2]];
+            }
+            let tip = Point2::new(rng.uniform(-0.09, 0.09), rng.uniform(-0.07, 0.09));
+            let a = rng.uniform(-PI, PI);
+            let approach = Vector2::new(a.cos(), a.sin());
+            let start = tip - approach * rng.uniform(0.0, 0.015);
+            let end = tip + approach * rng.uniform(0.0, 0.015);
+            let fast = f.straight_path_with(start, end, approach, 0.5e-3, true);
+            let walked = f.straight_path_with(start, end, approach, 0.5e-3, false);
+            assert_eq!(fast, walked, "case {case}");
+            total += 1;
+            if let Ok(sol) = walked {
+                passed += 1;
+                let psi = sol.distal_angle_rad;
+                let dir = Vector2::new(psi.cos(), psi.sin());
+                let steps = ((end - start).norm() / 0.5e-3).ceil().max(1.0) as usize;
+                certified +=
+                    usize::from(f.path_certified(start, end, psi, dir, &sol.angles, steps));
+            }
+        }
+        assert!(passed > total / 10, "{passed} of {total} paths pass");
+        assert!(
+            certified > passed / 2,
+            "{certified} of {passed} passing paths certified"
+        );
     }
 }

@@ -9,8 +9,9 @@
 //! trial when the hand cannot. Each Monte-Carlo sample casts the three shifted lines,
 //! takes the contacts they hit, evaluates them with the planner's own tests, and asks the
 //! hand whether every finger can plan its displaced approach
-//! ([`GraspFeasibility::approach_feasible`], cached per finger and contact as one bit per
-//! sample) and, when asked, whether it can reach the shifted contacts together.
+//! ([`GraspFeasibility::approach_feasible`], cached per finger, contact and sample, and
+//! asked only of force-closure samples) and, when asked, whether it can reach the shifted
+//! contacts together.
 //!
 //! A sample succeeds when it is reachable, force closure, and its ε resists the trial's
 //! load ([`HoldRequirement`]); grasps rank by the share of successes, then by the expected
@@ -148,13 +149,18 @@ pub struct RobustSampler {
     overtravel_m: f64,
     requirement: Option<HoldRequirement>,
     eps: Vec<f64>,
-    /// Whether finger i can plan its approach to a contact under each sample's offset,
-    /// by (finger, the contact's bits), one bit per sample: grasps share their contacts,
-    /// and the approach plan is the costly part.
-    reach: HashMap<(usize, [u64; 4]), Vec<u64>>,
-    /// The three fingers' masks combined, reused from grasp to grasp.
-    approach: Vec<u64>,
+    /// Row of [`Self::reach_state`] for finger i and a contact, by (finger, the contact's
+    /// bits): grasps share their contacts, and the approach plan is the costly part.
+    reach_rows: HashMap<(usize, [u64; 4]), usize>,
+    /// Whether the finger of a row can plan its approach under each sample's offset
+    /// ([`REACH_UNKNOWN`] until a grasp needs it), one row of `samples` entries per
+    /// (finger, contact).
+    reach_state: Vec<u8>,
 }
+
+/// A [`RobustSampler::reach_state`] entry not computed yet: only force-closure samples ask
+/// the hand, and a sample stops at its first finger that cannot approach.
+const REACH_UNKNOWN: u8 = 2;
 
 impl RobustSampler {
     /// Draws the offsets for σ `sigma_m`.
@@ -175,19 +181,14 @@ impl RobustSampler {
             overtravel_m: params.overtravel_m,
             requirement: params.requirement,
             eps: Vec::with_capacity(params.samples),
-            reach: HashMap::new(),
-            approach: Vec::new(),
+            reach_rows: HashMap::new(),
+            reach_state: Vec::new(),
         }
     }
 
-    /// Bit j set: finger `finger` can plan its approach to `contact` under sample j's
-    /// 2-D offset (the trial's test, which the full offset decides, not the cast).
-    fn reach_mask<H: GraspFeasibility + ?Sized>(
-        &mut self,
-        finger: usize,
-        contact: &Contact,
-        hand: &H,
-    ) -> &[u64] {
+    /// The [`Self::reach_state`] row of finger `finger` at `contact`, added (unknown) on
+    /// first use.
+    fn reach_row(&mut self, finger: usize, contact: &Contact) -> usize {
         let key = (
             finger,
             [
@@ -198,18 +199,33 @@ impl RobustSampler {
             ]
             .map(f64::to_bits),
         );
-        let (tangential, normal) = (&self.offsets_m, &self.normal_offsets_m);
-        self.reach.entry(key).or_insert_with(|| {
+        let samples = self.offsets_m.len();
+        let rows = self.reach_rows.len();
+        *self.reach_rows.entry(key).or_insert_with(|| {
+            self.reach_state.resize((rows + 1) * samples, REACH_UNKNOWN);
+            rows
+        })
+    }
+
+    /// Whether finger `finger` can plan its approach to `contact` under sample `j`'s 2-D
+    /// offset (the trial's test, which the full offset decides, not the cast), computed
+    /// once per row and sample.
+    fn approaches<H: GraspFeasibility + ?Sized>(
+        &mut self,
+        row: usize,
+        j: usize,
+        finger: usize,
+        contact: &Contact,
+        hand: &H,
+    ) -> bool {
+        let state = &mut self.reach_state[row * self.offsets_m.len() + j];
+        if *state == REACH_UNKNOWN {
             let n = contact.inward_normal;
             let t = Vector2::new(-n.y, n.x);
-            let mut mask = vec![0u64; tangential.len().div_ceil(64)];
-            for (j, (u, v)) in tangential.iter().zip(normal).enumerate() {
-                if hand.approach_feasible(finger, contact, t * u[finger] + n * v[finger]) {
-                    mask[j / 64] |= 1 << (j % 64);
-                }
-            }
-            mask
-        })
+            let offset_m = t * self.offsets_m[j][finger] + n * self.normal_offsets_m[j][finger];
+            *state = u8::from(hand.approach_feasible(finger, contact, offset_m));
+        }
+        *state == 1
     }
 
     /// The robust quality of the grasp with contacts `contacts` (finger order) on
@@ -230,29 +246,25 @@ impl RobustSampler {
     ) -> RobustQuality {
         let (sin_a, cos_a) = alpha_rad.sin_cos();
         let needed = self.requirement.map_or(0.0, |r| r.epsilon_needed(rho_m));
-        let mut approach = std::mem::take(&mut self.approach);
-        approach.clear();
-        approach.resize(self.offsets_m.len().div_ceil(64), u64::MAX);
-        for (i, c) in contacts.iter().enumerate() {
-            for (a, m) in approach.iter_mut().zip(self.reach_mask(i, c, hand)) {
-                *a &= m;
-            }
-        }
+        let rows: [usize; 3] = std::array::from_fn(|i| self.reach_row(i, &contacts[i]));
         self.eps.clear();
         let mut closed = 0usize;
         let mut feasible = 0usize;
         let mut succeeded = 0usize;
-        for (j, shift) in self.offsets_m.iter().enumerate() {
+        for j in 0..self.offsets_m.len() {
+            let shift = self.offsets_m[j];
             let mut hit = [None; 3];
             for (i, c) in contacts.iter().enumerate() {
                 hit[i] = cast(polygon, c, shift[i], self.overtravel_m);
             }
-            let approaches = approach[j / 64] & (1 << (j % 64)) != 0;
             let (eps, reach) = match hit {
                 [Some(a), Some(b), Some(c)] => {
                     let tri = [a, b, c].map(|k| PreparedContact::new(&k, com, rho_m, cos_a, sin_a));
                     if force_closure_wrench(&tri) {
-                        // The hand is asked only for force-closure samples (the costlier test).
+                        // The hand is asked only for force-closure samples (the costlier
+                        // tests), finger by finger until one cannot approach.
+                        let approaches =
+                            (0..3).all(|i| self.approaches(rows[i], j, i, &contacts[i], hand));
                         (
                             epsilon_l1(&tri, alpha_rad).max(0.0),
                             approaches && (!check_contacts || hand.check(&[a, b, c]).is_ok()),
@@ -269,7 +281,6 @@ impl RobustSampler {
             // A shifted grasp the hand cannot execute holds nothing.
             self.eps.push(if reach { eps } else { 0.0 });
         }
-        self.approach = approach;
         let n = self.eps.len();
         if n == 0 {
             return RobustQuality {
