@@ -13,7 +13,9 @@
 //!   against the planner's first implementation (`plan_polygon_reference`, kept
 //!   in the library: the same map, checked here, from every triple tested on its
 //!   own), and against the naive enumeration (every ordered finger assignment of
-//!   every triple put through the wrench test, no prefilter).
+//!   every triple put through the wrench test, no prefilter);
+//! - per approach path of the default hand: the certified check against the walk
+//!   every 0.5 mm it replaces where it can (the same answers, checked).
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -184,7 +186,89 @@ fn naive_ordered_wrench_tests(map_input: &Polygon) -> usize {
     fc
 }
 
+/// The approach-path check of the default scene's hand: 4096 approach lines (12 mm in
+/// front of the contact to 12 mm past it, as the planner checks them) to random points of
+/// the fingers' workspace along random directions, certified ([`FingerChain::straight_path`])
+/// against always walked (`straight_path_walked`, the reference: the same answers, checked
+/// here), in alternating rounds; median per path.
+fn print_approach_paths() {
+    use grasplab::hand::{FingerChain, PATH_CHECK_STEP_M};
+    use nalgebra::{Point2, Vector2};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.toml");
+    let model = grasplab::model::Model::load(&path).expect("default scene loads");
+    let hand = &model.hand;
+    let chains: Vec<FingerChain> = hand
+        .model
+        .fingers
+        .iter()
+        .map(|f| FingerChain::new(f, &hand.palm_pose, hand.model.max_approach_deviation_rad))
+        .collect();
+    let mut rng = SplitMix64::new(5);
+    let centre = hand.palm_pose.translation;
+    // (finger, start, end, approach direction)
+    type Line = (usize, Point2<f64>, Point2<f64>, Vector2<f64>);
+    let lines: Vec<Line> = (0..4096)
+        .map(|k| {
+            let tip = Point2::from(
+                centre + Vector2::new(rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05)),
+            );
+            let a = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+            let n = Vector2::new(a.cos(), a.sin());
+            (k % chains.len(), tip - n * 0.012, tip + n * 0.012, n)
+        })
+        .collect();
+    let (reachable, refused): (Vec<Line>, Vec<Line>) = lines.iter().partition(|&&(i, a, b, n)| {
+        let fast = chains[i].straight_path(a, b, n, PATH_CHECK_STEP_M);
+        assert_eq!(
+            fast,
+            chains[i].straight_path_walked(a, b, n, PATH_CHECK_STEP_M),
+            "the certified path check disagrees with the walk"
+        );
+        fast.is_ok()
+    });
+    let time = |set: &[Line], walk: bool| {
+        median_s(
+            || {
+                for &(i, a, b, n) in set {
+                    let r = if walk {
+                        chains[i].straight_path_walked(a, b, n, PATH_CHECK_STEP_M)
+                    } else {
+                        chains[i].straight_path(a, b, n, PATH_CHECK_STEP_M)
+                    };
+                    black_box(r.is_ok());
+                }
+            },
+            5,
+        ) / set.len() as f64
+    };
+    println!(
+        "approach-path check, default hand, median per 24 mm path (answers checked against the walk):"
+    );
+    for (name, set) in [("reachable", &reachable), ("refused", &refused)] {
+        let (mut ours, mut walked) = (Vec::new(), Vec::new());
+        for _ in 0..5 {
+            ours.push(time(set, false));
+            walked.push(time(set, true));
+        }
+        let (ours, walked) = (median(ours), median(walked));
+        println!(
+            "  {name:<9} ({:4} lines): certified {:7.0} ns   walked every 0.5 mm (reference) {:7.0} ns   {:.2}x",
+            set.len(),
+            ours * 1e9,
+            walked * 1e9,
+            walked / ours
+        );
+    }
+}
+
+/// The median of `v`.
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
 fn print_medians() {
+    print_approach_paths();
     let pool = triple_pool(4096);
     let per = |f: &dyn Fn(&[PreparedContact; 3]) -> bool| {
         median_s(

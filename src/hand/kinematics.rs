@@ -200,9 +200,10 @@ impl FingerChain {
         self.inverse_at_distal_dir(tip, psi_rad, dir, reference)
     }
 
-    /// [`Self::inverse_at_distal_angle`] with `dir` = (cos ψ, sin ψ) given.
+    /// [`Self::inverse_at_distal_angle`] with `dir` = (cos ψ, sin ψ) given, for callers
+    /// that solve many targets at one distal angle (the same bits as computing it here).
     #[inline]
-    fn inverse_at_distal_dir(
+    pub fn inverse_at_distal_dir(
         &self,
         tip: Point2<f64>,
         psi_rad: f64,
@@ -293,8 +294,19 @@ impl FingerChain {
         self.straight_path_with(start, end, approach, step_m, true)
     }
 
-    /// [`Self::straight_path`], with `certify` false always walking the path (the
-    /// reference the certificate is tested against).
+    /// [`Self::straight_path`] always walking the path, never certifying it: the
+    /// reference the certificate is tested and benchmarked against (the same answer).
+    pub fn straight_path_walked(
+        &self,
+        start: Point2<f64>,
+        end: Point2<f64>,
+        approach: Vector2<f64>,
+        step_m: f64,
+    ) -> Result<IkSolution, IkError> {
+        self.straight_path_with(start, end, approach, step_m, false)
+    }
+
+    /// [`Self::straight_path`], with `certify` false always walking the path.
     fn straight_path_with(
         &self,
         start: Point2<f64>,

@@ -251,7 +251,10 @@ pub struct Execution<'m> {
     /// The contacts the hand currently aims at (its belief), f1..f3.
     targets: [PlannedContact; FINGER_COUNT],
     calibration: HandCalibration,
+    /// Each finger's distal link angle, held all the way (world, radians), and its
+    /// (cos, sin), computed once for the IK of every step.
     distal: [f64; FINGER_COUNT],
+    distal_dir: [Vector2<f64>; FINGER_COUNT],
     command: [JointAngles; FINGER_COUNT],
     /// Where each fingertip centre is commanded now (believed), world.
     commanded_tip: [Point2<f64>; FINGER_COUNT],
@@ -329,6 +332,7 @@ impl<'m> Execution<'m> {
             targets,
             calibration: HandCalibration { offsets_m },
             distal,
+            distal_dir: distal.map(|a| Vector2::new(a.cos(), a.sin())),
             command: preshape,
             commanded_tip,
             sensor: None,
@@ -358,9 +362,10 @@ impl<'m> Execution<'m> {
             let steps = ((b - a).norm() / 0.5e-3).ceil().max(1.0) as usize;
             for k in 1..=steps {
                 let p = a + (b - a) * (k as f64 / steps as f64);
-                match self.chains[finger].inverse_at_distal_angle(
+                match self.chains[finger].inverse_at_distal_dir(
                     self.calibration.physical(finger, p),
                     self.distal[finger],
+                    self.distal_dir[finger],
                     &q,
                 ) {
                     Ok(sol) if !branch_jump(&q, &sol.angles) => q = sol.angles,
@@ -577,9 +582,10 @@ impl<'m> Execution<'m> {
     /// would swing the finger through the workspace, see [`branch_jump`]).
     fn ik_step(&self, i: usize, target: Point2<f64>) -> Result<JointAngles, String> {
         self.chains[i]
-            .inverse_at_distal_angle(
+            .inverse_at_distal_dir(
                 self.calibration.physical(i, target),
                 self.distal[i],
+                self.distal_dir[i],
                 &self.command[i],
             )
             .map_err(|e| e.to_string())
