@@ -15,7 +15,7 @@ use super::map_reference::plan_polygon_reference;
 use super::params::{FingerOrder, PlannerParams, PlannerParamsError};
 use super::quality::{GraspQuality, contact_distances, epsilon_l1};
 use super::regions::{GraspRegion, ShortSegment, grasp_regions};
-use super::robust::{RobustQuality, RobustSampler};
+use super::robust::{RobustQuality, RobustSampler, SampleCache};
 use super::serde_util::ser_point;
 use super::triples::TripleTables;
 use crate::geometry::{Polygon, PolygonError};
@@ -234,9 +234,21 @@ pub fn plan<H: GraspFeasibility + ?Sized>(
     params: &PlannerParams,
     hand: &H,
 ) -> Result<GraspMap, PlannerError> {
+    plan_cached(input, params, hand, &mut SampleCache::new())
+}
+
+/// [`plan`] sharing the robust samples' hand-independent results through `cache` with
+/// other maps of the same input and parameters (the palm placed elsewhere): the same map
+/// as [`plan`], bit for bit, in less time.
+pub fn plan_cached<H: GraspFeasibility + ?Sized>(
+    input: &PlannerInput,
+    params: &PlannerParams,
+    hand: &H,
+    cache: &mut SampleCache,
+) -> Result<GraspMap, PlannerError> {
     params.validate()?;
     let polygon = Polygon::new(input.vertices.clone())?;
-    plan_polygon(&polygon, input.com, params, hand)
+    plan_polygon_cached(&polygon, input.com, params, hand, cache)
 }
 
 /// Contacts above which the pair tables of the fast enumeration (about 400 bytes a
@@ -271,6 +283,18 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
     com: Point2<f64>,
     params: &PlannerParams,
     hand: &H,
+) -> Result<GraspMap, PlannerError> {
+    plan_polygon_cached(polygon, com, params, hand, &mut SampleCache::new())
+}
+
+/// [`plan_polygon`] with the robust samples' hand-independent results shared through
+/// `cache` (see [`plan_cached`]).
+pub fn plan_polygon_cached<H: GraspFeasibility + ?Sized>(
+    polygon: &Polygon,
+    com: Point2<f64>,
+    params: &PlannerParams,
+    hand: &H,
+    cache: &mut SampleCache,
 ) -> Result<GraspMap, PlannerError> {
     params.validate()?;
     if !(com.x.is_finite() && com.y.is_finite()) {
@@ -608,7 +632,7 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
     // hand asked to reach every shifted grasp (the costlier test), and ranked by that.
     if let Some(sigma_m) = params.robust.active_sigma_m() {
         best.truncate(params.robust.candidates);
-        let mut sampler = RobustSampler::new(&params.robust, sigma_m);
+        let mut sampler = RobustSampler::with_cache(&params.robust, sigma_m, std::mem::take(cache));
         let mut rank_by = |best: &mut Vec<usize>, selected: &mut Vec<Grasp>, with_hand: bool| {
             for &i in best.iter() {
                 let g = &mut selected[i];
@@ -633,6 +657,7 @@ pub fn plan_polygon<H: GraspFeasibility + ?Sized>(
         let mut top: Vec<usize> = best[..leaders].to_vec();
         rank_by(&mut top, &mut selected, true);
         best.splice(..leaders, top);
+        *cache = sampler.into_cache();
     }
     best.truncate(params.best_count);
 

@@ -45,7 +45,7 @@ pub use grip::{GripError, GripForces, GripObjective, Wrench2, even_squeeze, grip
 pub use map::{
     ClosureFlags, ContactAnalysis, ContactPoint, Grasp, GraspEvaluation, GraspMap, PlannerError,
     PlannerInput, RejectedGrasp, RejectionCounts, analyse_contacts, evaluate_grasp, plan,
-    plan_polygon,
+    plan_cached, plan_polygon, plan_polygon_cached,
 };
 #[doc(hidden)]
 pub use map_reference::plan_polygon_reference;
@@ -56,4 +56,4 @@ pub use params::{
 pub use quality::{GraspQuality, contact_distances, epsilon_l1};
 pub use regions::{GraspRegion, ShortSegment, grasp_regions};
 pub use report::{TableRow, format_rows, format_table};
-pub use robust::{HoldRequirement, RobustParams, RobustQuality, RobustSampler, cast};
+pub use robust::{HoldRequirement, RobustParams, RobustQuality, RobustSampler, SampleCache, cast};

@@ -146,6 +146,8 @@ pub struct RobustSampler {
     offsets_m: Vec<[f64; 3]>,
     normal_offsets_m: Vec<[f64; 3]>,
     sigma_m: f64,
+    /// The offsets' seed ([`RobustParams::seed`]).
+    seed: u64,
     overtravel_m: f64,
     requirement: Option<HoldRequirement>,
     eps: Vec<f64>,
@@ -156,6 +158,61 @@ pub struct RobustSampler {
     /// ([`REACH_UNKNOWN`] until a grasp needs it), one row of `samples` entries per
     /// (finger, contact).
     reach_state: Vec<u8>,
+    /// The samples' hand-independent results, shared with later maps of the same object.
+    samples: SampleCache,
+}
+
+/// What a robust evaluation finds under one sample before it asks the hand: whether the
+/// shifted lines all meet the object in a force-closure grasp, its ε and the contacts hit.
+#[derive(Debug, Clone, Copy)]
+struct SampleRecord {
+    closed: bool,
+    epsilon: f64,
+    hits: [Contact; 3],
+}
+
+/// The hand-independent part of robust evaluations (each sample's casts, force closure
+/// and ε) by contact triple: maps planned for one object with one set of robust
+/// parameters but other hands (the palm placed elsewhere) share it, as the grasp's
+/// leaders do when evaluated again with the hand. It remembers what it was computed for
+/// and starts over when asked about anything else, so a stale entry is never used.
+#[derive(Debug, Clone, Default)]
+pub struct SampleCache {
+    /// What the entries were computed for: the offsets (samples, seed, σ), overtravel,
+    /// centre of mass (x, y), torque scale, friction half-angle and the polygon, as bits.
+    fingerprint: Option<[u64; 9]>,
+    /// First record of each triple's row, by the triple's contact bits (finger order).
+    rows: HashMap<[u64; 12], usize>,
+    records: Vec<SampleRecord>,
+}
+
+impl SampleCache {
+    /// An empty cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Entries held (triples × samples).
+    pub fn len(&self) -> usize {
+        self.records.len()
+    }
+
+    /// Whether it holds nothing.
+    pub fn is_empty(&self) -> bool {
+        self.records.is_empty()
+    }
+}
+
+/// FNV-1a over a polygon's vertex bits: part of a [`SampleCache`]'s fingerprint.
+fn polygon_hash(polygon: &Polygon) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for v in polygon.vertices() {
+        for x in [v.x.to_bits(), v.y.to_bits()] {
+            h ^= x;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h ^ polygon.vertices().len() as u64
 }
 
 /// A [`RobustSampler::reach_state`] entry not computed yet: only force-closure samples ask
@@ -165,6 +222,12 @@ const REACH_UNKNOWN: u8 = 2;
 impl RobustSampler {
     /// Draws the offsets for σ `sigma_m`.
     pub fn new(params: &RobustParams, sigma_m: f64) -> Self {
+        Self::with_cache(params, sigma_m, SampleCache::new())
+    }
+
+    /// [`Self::new`] reusing the hand-independent results of `cache` where they apply
+    /// (the same object and parameters); [`Self::into_cache`] hands them on.
+    pub fn with_cache(params: &RobustParams, sigma_m: f64, cache: SampleCache) -> Self {
         let mut rng = SplitMix64::new(params.seed);
         let offsets_m = (0..params.samples)
             .map(|_| std::array::from_fn(|_| rng.next_gaussian() * sigma_m))
@@ -178,12 +241,89 @@ impl RobustSampler {
             offsets_m,
             normal_offsets_m,
             sigma_m,
+            seed: params.seed,
             overtravel_m: params.overtravel_m,
             requirement: params.requirement,
             eps: Vec::with_capacity(params.samples),
             reach_rows: HashMap::new(),
             reach_state: Vec::new(),
+            samples: cache,
         }
+    }
+
+    /// The hand-independent results computed so far, for the next map of the object.
+    pub fn into_cache(self) -> SampleCache {
+        self.samples
+    }
+
+    /// The first of `contacts`' records in [`Self::samples`], computed on first use.
+    fn sample_row(
+        &mut self,
+        polygon: &Polygon,
+        contacts: &[Contact; 3],
+        com: Point2<f64>,
+        rho_m: f64,
+        alpha_rad: f64,
+    ) -> usize {
+        let n = self.offsets_m.len();
+        let fingerprint = [
+            n as u64,
+            self.seed,
+            self.sigma_m.to_bits(),
+            self.overtravel_m.to_bits(),
+            com.x.to_bits(),
+            com.y.to_bits(),
+            rho_m.to_bits(),
+            alpha_rad.to_bits(),
+            polygon_hash(polygon),
+        ];
+        let cache = &mut self.samples;
+        if cache.fingerprint != Some(fingerprint) {
+            *cache = SampleCache {
+                fingerprint: Some(fingerprint),
+                ..SampleCache::default()
+            };
+        }
+        let mut key = [0u64; 12];
+        for (k, c) in key.chunks_exact_mut(4).zip(contacts) {
+            k.copy_from_slice(
+                &[c.point.x, c.point.y, c.inward_normal.x, c.inward_normal.y].map(f64::to_bits),
+            );
+        }
+        if let Some(&row) = cache.rows.get(&key) {
+            return row;
+        }
+        let row = cache.records.len();
+        let (sin_a, cos_a) = alpha_rad.sin_cos();
+        for shift in &self.offsets_m {
+            let mut hit = [None; 3];
+            for (i, c) in contacts.iter().enumerate() {
+                hit[i] = cast(polygon, c, shift[i], self.overtravel_m);
+            }
+            let record = match hit {
+                [Some(a), Some(b), Some(c)] => {
+                    let tri = [a, b, c].map(|k| PreparedContact::new(&k, com, rho_m, cos_a, sin_a));
+                    let closed = force_closure_wrench(&tri);
+                    SampleRecord {
+                        closed,
+                        epsilon: if closed {
+                            epsilon_l1(&tri, alpha_rad).max(0.0)
+                        } else {
+                            0.0
+                        },
+                        hits: [a, b, c],
+                    }
+                }
+                _ => SampleRecord {
+                    closed: false,
+                    epsilon: 0.0,
+                    hits: *contacts,
+                },
+            };
+            cache.records.push(record);
+        }
+        cache.rows.insert(key, row);
+        row
     }
 
     /// The [`Self::reach_state`] row of finger `finger` at `contact`, added (unknown) on
@@ -244,36 +384,25 @@ impl RobustSampler {
         hand: &H,
         check_contacts: bool,
     ) -> RobustQuality {
-        let (sin_a, cos_a) = alpha_rad.sin_cos();
-        let needed = self.requirement.map_or(0.0, |r| r.epsilon_needed(rho_m));
         let rows: [usize; 3] = std::array::from_fn(|i| self.reach_row(i, &contacts[i]));
+        let first = self.sample_row(polygon, contacts, com, rho_m, alpha_rad);
+        let needed = self.requirement.map_or(0.0, |r| r.epsilon_needed(rho_m));
         self.eps.clear();
         let mut closed = 0usize;
         let mut feasible = 0usize;
         let mut succeeded = 0usize;
         for j in 0..self.offsets_m.len() {
-            let shift = self.offsets_m[j];
-            let mut hit = [None; 3];
-            for (i, c) in contacts.iter().enumerate() {
-                hit[i] = cast(polygon, c, shift[i], self.overtravel_m);
-            }
-            let (eps, reach) = match hit {
-                [Some(a), Some(b), Some(c)] => {
-                    let tri = [a, b, c].map(|k| PreparedContact::new(&k, com, rho_m, cos_a, sin_a));
-                    if force_closure_wrench(&tri) {
-                        // The hand is asked only for force-closure samples (the costlier
-                        // tests), finger by finger until one cannot approach.
-                        let approaches =
-                            (0..3).all(|i| self.approaches(rows[i], j, i, &contacts[i], hand));
-                        (
-                            epsilon_l1(&tri, alpha_rad).max(0.0),
-                            approaches && (!check_contacts || hand.check(&[a, b, c]).is_ok()),
-                        )
-                    } else {
-                        (0.0, false)
-                    }
-                }
-                _ => (0.0, false),
+            let record = self.samples.records[first + j];
+            let (eps, reach) = if record.closed {
+                // The hand is asked only for force-closure samples (the costlier tests),
+                // finger by finger until one cannot approach.
+                let approaches = (0..3).all(|i| self.approaches(rows[i], j, i, &contacts[i], hand));
+                (
+                    record.epsilon,
+                    approaches && (!check_contacts || hand.check(&record.hits).is_ok()),
+                )
+            } else {
+                (0.0, false)
             };
             closed += usize::from(eps > 0.0);
             feasible += usize::from(eps > 0.0 && reach);
@@ -503,5 +632,52 @@ mod tests {
             ..params
         };
         assert_eq!(eval(&light, &AlwaysFeasible).p_success, 1.0);
+    }
+
+    #[test]
+    fn a_shared_sample_cache_gives_the_evaluations_of_a_fresh_one() {
+        // Two hands (as two palm poses are) and two σ: a sampler reusing another's cache
+        // answers exactly as a fresh one, for the same σ (the entries are reused) and for
+        // another σ or polygon (the cache starts over).
+        let sq = square();
+        let wide = Polygon::new(vec![
+            Point2::new(-0.03, -0.02),
+            Point2::new(0.03, -0.02),
+            Point2::new(0.03, 0.02),
+            Point2::new(-0.03, 0.02),
+        ])
+        .unwrap();
+        let contacts = [
+            Contact::new(Point2::new(-0.02, 0.0), Vector2::new(1.0, 0.0)),
+            Contact::new(Point2::new(0.02, 0.005), Vector2::new(-1.0, 0.0)),
+            Contact::new(Point2::new(0.0, 0.02), Vector2::new(0.0, -1.0)),
+        ];
+        let params = RobustParams {
+            samples: 128,
+            ..RobustParams::default()
+        };
+        let (rho, alpha) = (0.02 * 2f64.sqrt(), 17f64.to_radians());
+        let tight = NormalLimit { limit_m: 0.001 };
+        let hands: [&dyn GraspFeasibility; 2] = [&AlwaysFeasible, &tight];
+        let mut cache = SampleCache::new();
+        for (sigma_m, poly) in [(0.002, &sq), (0.002, &sq), (0.004, &sq), (0.004, &wide)] {
+            for hand in hands {
+                let mut shared = RobustSampler::with_cache(&params, sigma_m, cache);
+                let a = shared.evaluate(poly, &contacts, Point2::origin(), rho, alpha, hand, true);
+                cache = shared.into_cache();
+                let b = RobustSampler::new(&params, sigma_m).evaluate(
+                    poly,
+                    &contacts,
+                    Point2::origin(),
+                    rho,
+                    alpha,
+                    hand,
+                    true,
+                );
+                assert_eq!(format!("{a:?}"), format!("{b:?}"), "σ {sigma_m}");
+            }
+            // One triple's samples, whatever was asked before.
+            assert_eq!(cache.len(), params.samples);
+        }
     }
 }

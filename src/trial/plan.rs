@@ -238,7 +238,10 @@ fn plan_and_place(
 ) -> Result<(GraspMap, Pose2), PlannerError> {
     let palm = model.hand.palm_pose;
     let hand_at = |palm| feasibility_with_palm(model, palm).with_object(&input.vertices);
-    let map = crate::planner::plan(input, params, &hand_at(palm))?;
+    // The maps for other palm poses rank the same candidates under the same samples: their
+    // casts, force closure and ε do not depend on the hand.
+    let mut samples = crate::planner::SampleCache::new();
+    let map = crate::planner::plan_cached(input, params, &hand_at(palm), &mut samples)?;
     if model.hand.palm_placement != crate::model::PalmPlacement::Grasp {
         return Ok((map, palm));
     }
@@ -287,7 +290,7 @@ fn plan_and_place(
         if !moved {
             continue;
         }
-        let there = crate::planner::plan(input, params, &hand_at(pose))?;
+        let there = crate::planner::plan_cached(input, params, &hand_at(pose), &mut samples)?;
         if ranks_above(&there, &chosen.0) {
             chosen = (there, pose);
         }
