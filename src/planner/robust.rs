@@ -506,6 +506,15 @@ mod tests {
         .unwrap()
     }
 
+    /// An opposed pair on the square's sides with a third finger on top: force closure.
+    fn opposed_pair_and_top() -> [Contact; 3] {
+        [
+            Contact::new(Point2::new(-0.02, 0.0), Vector2::new(1.0, 0.0)),
+            Contact::new(Point2::new(0.02, 0.005), Vector2::new(-1.0, 0.0)),
+            Contact::new(Point2::new(0.0, 0.02), Vector2::new(0.0, -1.0)),
+        ]
+    }
+
     #[test]
     fn a_shifted_line_slides_along_the_edge_and_misses_past_the_vertex() {
         let sq = square();
@@ -521,11 +530,7 @@ mod tests {
     #[test]
     fn an_opposed_pair_with_a_third_finger_stays_closed_under_small_errors() {
         let sq = square();
-        let contacts = [
-            Contact::new(Point2::new(-0.02, 0.0), Vector2::new(1.0, 0.0)),
-            Contact::new(Point2::new(0.02, 0.005), Vector2::new(-1.0, 0.0)),
-            Contact::new(Point2::new(0.0, 0.02), Vector2::new(0.0, -1.0)),
-        ];
+        let contacts = opposed_pair_and_top();
         let params = RobustParams {
             samples: 200,
             ..RobustParams::default()
@@ -575,11 +580,7 @@ mod tests {
     #[test]
     fn success_needs_the_approach_under_the_full_offset_and_enough_epsilon() {
         let sq = square();
-        let contacts = [
-            Contact::new(Point2::new(-0.02, 0.0), Vector2::new(1.0, 0.0)),
-            Contact::new(Point2::new(0.02, 0.005), Vector2::new(-1.0, 0.0)),
-            Contact::new(Point2::new(0.0, 0.02), Vector2::new(0.0, -1.0)),
-        ];
+        let contacts = opposed_pair_and_top();
         let rho = 0.02 * 2f64.sqrt();
         let alpha = 17f64.to_radians();
         let eval = |params: &RobustParams, hand: &dyn GraspFeasibility| {
@@ -647,11 +648,7 @@ mod tests {
             Point2::new(-0.03, 0.02),
         ])
         .unwrap();
-        let contacts = [
-            Contact::new(Point2::new(-0.02, 0.0), Vector2::new(1.0, 0.0)),
-            Contact::new(Point2::new(0.02, 0.005), Vector2::new(-1.0, 0.0)),
-            Contact::new(Point2::new(0.0, 0.02), Vector2::new(0.0, -1.0)),
-        ];
+        let contacts = opposed_pair_and_top();
         let params = RobustParams {
             samples: 128,
             ..RobustParams::default()
