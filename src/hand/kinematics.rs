@@ -419,6 +419,7 @@ impl FingerChain {
             dir,
             branch: usize::from(first[1] < 0.0),
             steps,
+            length_m: (end - start).norm(),
         };
         path.certify(0.0, 1.0, CERTIFY_DEPTH)
     }
@@ -551,6 +552,8 @@ struct CertifyPath<'a> {
     branch: usize,
     /// The walk's steps from `start` to `end`.
     steps: usize,
+    /// |end − start|, metres.
+    length_m: f64,
 }
 
 impl CertifyPath<'_> {
@@ -627,15 +630,14 @@ impl CertifyPath<'_> {
             return None;
         }
         let rate = (wide.1 * wide.1 + l2 * l2).sqrt() / (l1 * l2 * sin_min);
-        let length_m = (self.end - self.start).norm();
-        let h = length_m * dt;
+        let h = self.length_m * dt;
         let branch_gap = (2.0 * w_small).min(2.0 * PI - 2.0 * w_large);
         if SQRT_2 * rate * h >= BRANCH_JUMP_RAD - CERTIFY_MARGIN
             || branch_gap <= 3f64.sqrt() * rate * h + CERTIFY_MARGIN
         {
             return Some(false);
         }
-        let slack = rate * length_m * (t1 - t0) * 0.5 + CERTIFY_MARGIN;
+        let slack = rate * self.length_m * (t1 - t0) * 0.5 + CERTIFY_MARGIN;
         let Ok(sols) = c.solve_fixed_distal_dir(self.at(0.5 * (t0 + t1)), self.psi, self.dir)
         else {
             return None;

@@ -17,6 +17,17 @@ pub struct Contact {
 }
 
 impl Contact {
+    /// The contact's point and normal as bits: an exact key for caches of per-contact work.
+    pub fn bits(&self) -> [u64; 4] {
+        [
+            self.point.x,
+            self.point.y,
+            self.inward_normal.x,
+            self.inward_normal.y,
+        ]
+        .map(f64::to_bits)
+    }
+
     /// A contact from a point and an inward normal (not necessarily unit; it is normalised).
     pub fn new(point: Point2<f64>, inward_normal: Vector2<f64>) -> Self {
         let n = inward_normal.norm();

@@ -286,9 +286,7 @@ impl RobustSampler {
         }
         let mut key = [0u64; 12];
         for (k, c) in key.chunks_exact_mut(4).zip(contacts) {
-            k.copy_from_slice(
-                &[c.point.x, c.point.y, c.inward_normal.x, c.inward_normal.y].map(f64::to_bits),
-            );
+            k.copy_from_slice(&c.bits());
         }
         if let Some(&row) = cache.rows.get(&key) {
             return row;
@@ -329,16 +327,7 @@ impl RobustSampler {
     /// The [`Self::reach_state`] row of finger `finger` at `contact`, added (unknown) on
     /// first use.
     fn reach_row(&mut self, finger: usize, contact: &Contact) -> usize {
-        let key = (
-            finger,
-            [
-                contact.point.x,
-                contact.point.y,
-                contact.inward_normal.x,
-                contact.inward_normal.y,
-            ]
-            .map(f64::to_bits),
-        );
+        let key = (finger, contact.bits());
         let samples = self.offsets_m.len();
         let rows = self.reach_rows.len();
         *self.reach_rows.entry(key).or_insert_with(|| {
