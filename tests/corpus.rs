@@ -1,6 +1,8 @@
 //! The generated object corpus: validity, balance, determinism, and that what it writes
 //! is read by the loader (vertex assets always; silhouettes without holes too).
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -13,11 +15,9 @@ use grasplab::model::{Model, ObjectAsset};
 use nalgebra::Point2;
 use proptest::prelude::*;
 
-/// A fresh directory under the system temp dir, unique per test and process.
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("grasplab-corpus-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
+/// A path under the system temp dir, unique per test and process, not yet created.
+fn temp_dir(name: &str) -> common::Scratch {
+    common::temp_path(&format!("corpus-{name}"))
 }
 
 fn hand() -> PathBuf {

@@ -6,7 +6,7 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 use grasplab::model::{Model, ModelError, ObjectAsset};
@@ -20,7 +20,7 @@ fn sim() -> Command {
 }
 
 /// A directory with `box.toml` and `hand.toml`.
-fn assets_dir(name: &str) -> PathBuf {
+fn assets_dir(name: &str) -> common::Scratch {
     let dir = common::temp_dir(&format!("hostile-{name}"));
     common::write(&dir, "box.toml", BOX);
     common::write(&dir, "hand.toml", HAND);
@@ -675,12 +675,7 @@ proptest! {
         }),
     ) {
         let (section, key, _, _) = SCENE_KEYS[which];
-        let dir = std::env::temp_dir().join(format!("grasplab-hostile-prop-{}", std::process::id()));
-        if !dir.join("hand.toml").exists() {
-            std::fs::create_dir_all(&dir).unwrap();
-            std::fs::write(dir.join("box.toml"), BOX).unwrap();
-            std::fs::write(dir.join("hand.toml"), HAND).unwrap();
-        }
+        let dir = assets_dir("prop");
         let text = scene_with(section, key, &toml_float(v));
         let path = dir.join(format!("s{which}.toml"));
         let r = Model::parse(&path, &text);
@@ -698,12 +693,7 @@ proptest! {
     fn any_values_in_any_keys_never_panic(
         picks in proptest::collection::vec((0..SCENE_KEYS.len(), any::<f64>()), 1..6),
     ) {
-        let dir = std::env::temp_dir().join(format!("grasplab-hostile-any-{}", std::process::id()));
-        if !dir.join("hand.toml").exists() {
-            std::fs::create_dir_all(&dir).unwrap();
-            std::fs::write(dir.join("box.toml"), BOX).unwrap();
-            std::fs::write(dir.join("hand.toml"), HAND).unwrap();
-        }
+        let dir = assets_dir("any");
         // One table per section, the picked keys in it.
         let mut sections: std::collections::BTreeMap<&str, std::collections::BTreeMap<&str, f64>> =
             Default::default();

@@ -24,7 +24,7 @@ fn load_in(dir: &std::path::Path, scene: &str) -> Result<Model, ModelError> {
     Model::load(&path)
 }
 
-fn box_dir(name: &str) -> std::path::PathBuf {
+fn box_dir(name: &str) -> common::Scratch {
     let dir = common::temp_dir(name);
     common::write(
         &dir,

@@ -5,6 +5,8 @@
 //! `schemas/trials_csv.md`. A change of what the files hold fails here until the schema
 //! says so too.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -14,10 +16,8 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn out_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("grasplab-schemas-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+fn out_dir(name: &str) -> common::Scratch {
+    common::temp_path(&format!("schemas-{name}"))
 }
 
 fn sim(args: &[&str]) {

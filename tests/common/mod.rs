@@ -6,12 +6,58 @@ use std::path::{Path, PathBuf};
 use grasplab::model::Model;
 use grasplab::trial::{BatchEntry, Job, LoopMode, RunConfig, run_jobs};
 
-/// A fresh directory under the system temp dir, unique per test name.
-pub fn temp_dir(name: &str) -> PathBuf {
+/// A scratch directory that is removed when it goes out of scope, unless the test is
+/// failing (then its files stay for inspection).
+pub struct Scratch(PathBuf);
+
+impl Scratch {
+    /// The directory's path.
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for Scratch {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.as_os_str()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// A fresh directory under the system temp dir, unique per test name and process.
+pub fn temp_dir(name: &str) -> Scratch {
     let dir = std::env::temp_dir().join(format!("grasplab-test-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    dir
+    Scratch(dir)
+}
+
+/// A scratch path under the system temp dir that does not exist yet (for a tool that
+/// must create its own output directory); removed like [`temp_dir`]'s.
+pub fn temp_path(name: &str) -> Scratch {
+    let dir = std::env::temp_dir().join(format!("grasplab-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    Scratch(dir)
 }
 
 /// The crate root (tests run there, but be explicit).
