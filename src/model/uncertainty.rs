@@ -70,7 +70,11 @@ impl Default for ClosedLoopParams {
             search_range_px: 6,
             max_remeasures: 2,
             retract_m: 2.0e-3,
-            probe_attempts: 3,
+            // Five touches 2.5 mm apart from 3 mm sweep the vertex's neighbourhood over
+            // about ±2σ of a 3 mm positioning error. With three, 113 of the 362 fingers
+            // more than 3.75 mm off never saw the vertex; with five, 83 (development
+            // half, σ = 3 mm, seeds 3–4; README "Measured on the corpus").
+            probe_attempts: 5,
             probe_inset_m: 3.0e-3,
             probe_step_m: 2.5e-3,
             coding_quality: 75,
