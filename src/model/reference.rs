@@ -475,7 +475,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "closed_loop.probe_step_mm",
-        "Each further probe is this much closer to the vertex, mm.",
+        "Step between probe touches (closer while the vertex is not seen, back after a touch past it) until they bracket the vertex; then each bisects, mm.",
     ),
     (
         "closed_loop.coding_quality",

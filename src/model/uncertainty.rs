@@ -55,7 +55,7 @@ pub struct ClosedLoopParams {
     pub probe_attempts: usize,
     /// Distance of the first probe from the vertex along the edge, metres.
     pub probe_inset_m: f64,
-    /// Each further probe is this much closer to the vertex, metres.
+    /// Step between probe touches until they bracket the vertex (then they bisect), metres.
     pub probe_step_m: f64,
     /// JPEG quality of the image difference coding of each G_e (1..=100).
     pub coding_quality: u8,

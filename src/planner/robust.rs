@@ -179,8 +179,11 @@ struct SampleRecord {
 #[derive(Debug, Clone, Default)]
 pub struct SampleCache {
     /// What the entries were computed for: the offsets (samples, seed, σ), overtravel,
-    /// centre of mass (x, y), torque scale, friction half-angle and the polygon, as bits.
-    fingerprint: Option<[u64; 9]>,
+    /// centre of mass (x, y), torque scale and friction half-angle, as bits.
+    fingerprint: Option<[u64; 8]>,
+    /// ... and the polygon's vertices, as bits (x, y of each): kept whole, not hashed, so
+    /// that two outlines can never pass for one.
+    polygon_bits: Vec<u64>,
     /// First record of each triple's row, by the triple's contact bits (finger order).
     rows: HashMap<[u64; 12], usize>,
     records: Vec<SampleRecord>,
@@ -203,16 +206,13 @@ impl SampleCache {
     }
 }
 
-/// FNV-1a over a polygon's vertex bits: part of a [`SampleCache`]'s fingerprint.
-fn polygon_hash(polygon: &Polygon) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for v in polygon.vertices() {
-        for x in [v.x.to_bits(), v.y.to_bits()] {
-            h ^= x;
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-    h ^ polygon.vertices().len() as u64
+/// Whether `bits` are `polygon`'s vertices, bit for bit (see [`SampleCache`]).
+fn is_polygon(bits: &[u64], polygon: &Polygon) -> bool {
+    let v = polygon.vertices();
+    bits.len() == 2 * v.len()
+        && v.iter()
+            .zip(bits.chunks_exact(2))
+            .all(|(p, b)| p.x.to_bits() == b[0] && p.y.to_bits() == b[1])
 }
 
 /// A [`RobustSampler::reach_state`] entry not computed yet: only force-closure samples ask
@@ -275,12 +275,16 @@ impl RobustSampler {
             com.y.to_bits(),
             rho_m.to_bits(),
             alpha_rad.to_bits(),
-            polygon_hash(polygon),
         ];
         let cache = &mut self.samples;
-        if cache.fingerprint != Some(fingerprint) {
+        if cache.fingerprint != Some(fingerprint) || !is_polygon(&cache.polygon_bits, polygon) {
             *cache = SampleCache {
                 fingerprint: Some(fingerprint),
+                polygon_bits: polygon
+                    .vertices()
+                    .iter()
+                    .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
+                    .collect(),
                 ..SampleCache::default()
             };
         }

@@ -24,7 +24,7 @@ mod tactile_observer;
 pub use batch::{BatchEntry, Job, map_job_indices, map_jobs, run_batch, run_jobs};
 pub use closed_loop::{
     ClosedLoopError, CodingFigures, CorrectionStep, CorrectionStop, FingerPositioning, Next,
-    Offsets, ProbeSite, TouchMatch, TouchMatcher, TouchSite, VisualReference, after_miss,
+    Offsets, Probe, ProbeSite, TouchMatch, TouchMatcher, TouchSite, VisualReference, after_miss,
     after_touch, correct, decide_at_contact, in_contact_frame, measure_touch, probe_sites,
     true_errors,
 };

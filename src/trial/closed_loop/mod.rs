@@ -28,8 +28,8 @@ mod correct;
 mod measure;
 
 pub use correct::{
-    Next, Offsets, ProbeSite, after_miss, after_touch, correct, decide_at_contact, measure_touch,
-    probe_sites,
+    Next, Offsets, Probe, ProbeSite, after_miss, after_touch, correct, decide_at_contact,
+    measure_touch, probe_sites,
 };
 pub use measure::{TouchMatcher, VisualReference};
 
