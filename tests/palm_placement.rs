@@ -89,10 +89,32 @@ fn an_object_off_the_palm_gets_the_palm_moved_towards_it() {
 }
 
 #[test]
-fn without_a_positioning_error_the_palm_stays() {
+fn without_a_positioning_error_the_plan_ranks_under_one_camera_pixel() {
+    // Perfect fingers still grasp the outline the camera traced, located to about a pixel:
+    // the plan is ranked under that, so the palm still goes over an object it cannot
+    // grasp from where it is (here the fixed palm reaches no force-closure grasp at all).
     let placed = scene([22.0, 14.0], 0.0, "grasp");
+    let fixed = scene([22.0, 14.0], 0.0, "fixed");
     let p = plan_from_camera(&placed, placed.seed).unwrap();
-    assert_eq!(p.palm_pose, placed.hand.palm_pose);
+    let f = plan_from_camera(&fixed, fixed.seed).unwrap();
+    let sigma_of = |map: &grasplab::planner::GraspMap| {
+        map.best_grasps()
+            .next()
+            .map(|g| g.robust.map(|r| r.sigma_m))
+    };
+    assert_eq!(sigma_of(&p.map), Some(Some(placed.camera.pixel_pitch_m())));
+    assert_ne!(p.palm_pose, placed.hand.palm_pose, "the palm stayed");
+    assert!(
+        !ranks_above(&f.map, &p.map),
+        "the fixed palm ranks above the placed one"
+    );
+    if let Some(s) = sigma_of(&f.map) {
+        assert_eq!(s, Some(fixed.camera.pixel_pitch_m()));
+    }
+    // Above a pixel the fingers' own σ is the one ranked under.
+    let three = scene([22.0, 14.0], 3.0, "grasp");
+    let t = plan_from_camera(&three, three.seed).unwrap();
+    assert_eq!(sigma_of(&t.map), Some(Some(3e-3)));
 }
 
 #[test]

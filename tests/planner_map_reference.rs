@@ -21,7 +21,7 @@ use grasplab::planner::testkit::{
     random_convex_polygon, random_star_polygon, regular_polygon, star_polygon_with_regions,
 };
 use grasplab::planner::{
-    AcceptanceBounds, AlwaysFeasible, Bound, Contact, ContactSampling, FingerOrder,
+    AcceptanceBounds, AlwaysFeasible, AmongEquals, Bound, Contact, ContactSampling, FingerOrder,
     GraspFeasibility, GraspMap, HoldRequirement, PlannerParams, RejectReason, RobustParams,
     plan_polygon, plan_polygon_reference,
 };
@@ -312,6 +312,11 @@ fn params_of(c: &Case) -> PlannerParams {
                     torque_nm: 0.01,
                     total_normal_n: 6.0,
                 }),
+                among_equals: if c.seed % 2 == 0 {
+                    AmongEquals::SeedScore
+                } else {
+                    AmongEquals::ExpectedEpsilon
+                },
                 ..RobustParams::default()
             }
         } else {

@@ -85,7 +85,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "hand.palm_placement",
-        "\"grasp\": for a planned grasp ranked under a positioning error (σ > 0), the palm is moved over the grasp's fingertips, or moved and turned for the grasp the object affords best whatever the reach, when the plan made there has a higher chance to hold, as an arm places a hand (the palm-frame disturbances turn with it); \"fixed\": the palm stays where palm_position_mm and palm_angle_deg put it (the seed's hand). A scene's own [grasp], and σ = 0, keep the scene's palm.",
+        "\"grasp\": for a planned grasp ranked robustly, the palm is moved over the grasp's fingertips, or moved and turned for the grasp the object affords best whatever the reach, when the plan made there has a higher chance to hold, as an arm places a hand (the palm-frame disturbances turn with it); \"fixed\": the palm stays where palm_position_mm and palm_angle_deg put it (the seed's hand). A scene's own [grasp], and planner.robust.samples = 0, keep the scene's palm.",
     ),
     ("trial", "Physics and the grasp-and-hold protocol."),
     ("trial.dt_s", "Physics time step, s."),
@@ -280,7 +280,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "planner.robust.sigma_m",
-        "σ of the offsets (tangential and normal parts), m. Absent: [errors] finger_sigma_mm.",
+        "σ of the offsets (tangential and normal parts), m. Absent: [errors] finger_sigma_mm, but at least one camera pixel (camera.pixel_pitch_mm).",
     ),
     (
         "planner.robust.overtravel_m",

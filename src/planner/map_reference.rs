@@ -16,7 +16,7 @@ use super::map::{
 use super::params::{FingerOrder, PlannerParams};
 use super::quality::{GraspQuality, contact_distances, epsilon_l1};
 use super::regions::grasp_regions;
-use super::robust::RobustSampler;
+use super::robust::{AmongEquals, RobustSampler};
 use crate::geometry::Polygon;
 use crate::rng::SplitMix64;
 
@@ -335,14 +335,17 @@ pub fn plan_polygon_reference<H: GraspFeasibility + ?Sized>(
             for &i in best.iter() {
                 let g = &mut selected[i];
                 let contacts = g.contacts.map(|k| contact_points[k].contact);
-                g.robust =
-                    Some(sampler.evaluate(polygon, &contacts, com, rho, alpha, hand, with_hand));
+                let mut q = sampler.evaluate(polygon, &contacts, com, rho, alpha, hand, with_hand);
+                if params.robust.among_equals == AmongEquals::SeedScore {
+                    q.among_equals_key = g.score.unwrap_or(f64::NEG_INFINITY);
+                }
+                g.robust = Some(q);
             }
-            // The chance to hold first, then the expected ε among equals.
+            // The chance to hold first, then the expected ε (or the seed's score) among equals.
             let key = |g: &Grasp| {
                 g.robust
                     .map_or((f64::NEG_INFINITY, f64::NEG_INFINITY), |r| {
-                        (r.p_success, r.expected_epsilon)
+                        (r.p_success, r.among_equals_key)
                     })
             };
             best.sort_by(|&x, &y| {

@@ -56,4 +56,6 @@ pub use params::{
 pub use quality::{GraspQuality, contact_distances, epsilon_l1};
 pub use regions::{GraspRegion, ShortSegment, grasp_regions};
 pub use report::{TableRow, format_rows, format_table};
-pub use robust::{HoldRequirement, RobustParams, RobustQuality, RobustSampler, SampleCache, cast};
+pub use robust::{
+    AmongEquals, HoldRequirement, RobustParams, RobustQuality, RobustSampler, SampleCache, cast,
+};

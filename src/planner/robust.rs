@@ -42,7 +42,8 @@ pub struct RobustParams {
     /// when the σ is positive.
     pub samples: usize,
     /// Positioning σ per finger and axis, metres; absent: the trial's per-finger σ
-    /// (`[errors] finger_sigma_mm`), which the trial fills in before planning.
+    /// (`[errors] finger_sigma_mm`, at least a camera pixel: `trial::ranking_sigma_m`), which
+    /// the trial fills in before planning.
     pub sigma_m: Option<f64>,
     /// How far past the planned contact depth a finger searches before it counts as a
     /// miss, metres (the approach's overtravel).
@@ -60,6 +61,22 @@ pub struct RobustParams {
     /// force-closure sample counts.
     #[serde(skip)]
     pub requirement: Option<HoldRequirement>,
+    /// What orders grasps of equal chance to hold. Not a scene key: the trial chooses it
+    /// (`trial::ranking_sigma_m`).
+    #[serde(skip)]
+    pub among_equals: AmongEquals,
+}
+
+/// The second key of the robust order, among grasps of equal chance to hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AmongEquals {
+    /// The expected ε under the samples: what a positioning error leaves of the grasp.
+    #[default]
+    ExpectedEpsilon,
+    /// The seed's score (the map's preselection order): with perfect fingers the samples
+    /// stand only for the camera's pixel, and they decide whether a grasp holds at all,
+    /// not which of the grasps that hold is best.
+    SeedScore,
 }
 
 /// The load a grasp must resist and the squeeze that resists it: a sample succeeds when
@@ -93,6 +110,7 @@ impl Default for RobustParams {
             candidates: 200,
             hand_checked: 10,
             requirement: None,
+            among_equals: AmongEquals::ExpectedEpsilon,
         }
     }
 }
@@ -129,13 +147,17 @@ pub struct RobustQuality {
     /// key (an unreachable or too weak sample fails the trial outright, where a lower ε
     /// that still covers the load does not).
     pub p_success: f64,
+    /// The second key of the order ([`AmongEquals`]): the expected ε, or the grasp's seed
+    /// score when the map ranks so (set by the map).
+    #[serde(skip)]
+    pub among_equals_key: f64,
 }
 
 impl RobustQuality {
-    /// The planner's robust order, higher first: the chance to hold, then the expected ε
-    /// among equals.
+    /// The planner's robust order, higher first: the chance to hold, then (among equals)
+    /// the expected ε or the seed's score ([`AmongEquals`]).
     pub fn rank_key(&self) -> (f64, f64) {
-        (self.p_success, self.expected_epsilon)
+        (self.p_success, self.among_equals_key)
     }
 }
 
@@ -414,6 +436,7 @@ impl RobustSampler {
                 epsilon_p10: f64::NAN,
                 epsilon_p50: f64::NAN,
                 p_success: f64::NAN,
+                among_equals_key: f64::NAN,
             };
         }
         let mean = self.eps.iter().sum::<f64>() / n as f64;
@@ -427,6 +450,7 @@ impl RobustSampler {
             epsilon_p10: self.eps[n / 10],
             epsilon_p50: self.eps[n / 2],
             p_success: succeeded as f64 / n as f64,
+            among_equals_key: mean,
         }
     }
 }

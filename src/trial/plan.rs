@@ -106,7 +106,7 @@ pub fn hold_requirement(model: &Model) -> crate::planner::HoldRequirement {
 /// ε over the planner's Monte-Carlo shifts (misses and unreachable shifts count 0), so
 /// the prediction is "holds more likely than not". Closed loop, the correction brings the
 /// fingers back to the plan (to about a third of the error), so the planned ε. Without a
-/// robust evaluation (σ = 0, or robust ranking off) the planned ε in both loops.
+/// robust evaluation (robust ranking off) the planned ε in both loops.
 pub fn predicted_epsilon(grasp: &crate::planner::Grasp, loop_mode: super::LoopMode) -> f64 {
     let planned = grasp.quality.epsilon;
     match (loop_mode, grasp.robust) {
@@ -161,7 +161,8 @@ pub fn plan_from_camera(model: &Model, seed: u64) -> Result<CameraPlan, Pipeline
 
 /// [`plan_from_camera`] through `camera` (a trial's camera, with its drawn calibration
 /// error) instead of the scene's, ranking robustly (when `[planner.robust]` asks) for
-/// the per-finger positioning σ `finger_sigma_m` unless the scene fixes its own.
+/// the per-finger positioning σ `finger_sigma_m`, at least a camera pixel
+/// ([`ranking_sigma_m`]), unless the scene fixes its own.
 pub fn plan_with_camera(
     model: &Model,
     camera: &CameraModel,
@@ -190,7 +191,15 @@ pub fn plan_with_camera_timed(
         com: features.com.world_m,
     };
     let mut params = model.planner.clone();
-    params.robust.sigma_m.get_or_insert(finger_sigma_m);
+    if params.robust.sigma_m.is_none() {
+        let sigma_m = ranking_sigma_m(finger_sigma_m, camera);
+        params.robust.sigma_m = Some(sigma_m);
+        // Ranking under the camera's pixel alone: the samples decide whether a grasp
+        // holds, the seed's score which of those that hold.
+        if sigma_m > finger_sigma_m {
+            params.robust.among_equals = crate::planner::AmongEquals::SeedScore;
+        }
+    }
     params
         .robust
         .requirement
@@ -211,6 +220,18 @@ pub fn plan_with_camera_timed(
         },
         times,
     ))
+}
+
+/// The σ the planner ranks a camera plan under: the fingers' positioning σ, but never
+/// less than one pixel of the camera. The planner plans on the outline the camera traced,
+/// which locates edges and vertices to about a pixel however well the fingers are placed.
+/// Without it (σ = 0) nothing asked whether the seed's best grasp covers the load or
+/// survives a pixel's shift: on the corpus's development halves it chose grasps
+/// `predict_hold` itself rejected (`ARCHITECTURE.md`, "Robust ranking"). When the pixel
+/// is the larger, grasps that hold equally are ordered by the seed's score
+/// ([`crate::planner::AmongEquals::SeedScore`]).
+pub fn ranking_sigma_m(finger_sigma_m: f64, camera: &CameraModel) -> f64 {
+    finger_sigma_m.max(camera.pixel_pitch_m())
 }
 
 /// Palm moves shorter than this are not planned again for: the map would barely change.
@@ -246,7 +267,7 @@ fn plan_and_place(
         return Ok((map, palm));
     }
     // Only a robustly ranked map says what moving buys (the chance to hold under the
-    // positioning error); without one (σ = 0) the fixed palm's plan stands.
+    // positioning error); without one (robust ranking off) the fixed palm's plan stands.
     if params.robust.active_sigma_m().is_none() {
         return Ok((map, palm));
     }
