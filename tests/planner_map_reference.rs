@@ -312,7 +312,7 @@ fn params_of(c: &Case) -> PlannerParams {
                     torque_nm: 0.01,
                     total_normal_n: 6.0,
                 }),
-                among_equals: if c.seed % 2 == 0 {
+                among_equals: if c.seed.is_multiple_of(2) {
                     AmongEquals::SeedScore
                 } else {
                     AmongEquals::ExpectedEpsilon
