@@ -83,11 +83,12 @@ pub enum PalmPlacement {
     /// fixed hand).
     Fixed,
     /// Placed over the planned grasp: when the planner ranks robustly (under the
-    /// positioning σ, at least a camera pixel) and its best grasp may fail, it plans again with the palm moved to that
-    /// grasp's fingertips, and with the palm moved and turned for the grasp the object
-    /// affords best whatever the reach, and keeps the plan that ranks highest, as an arm
-    /// places a hand. The disturbances, palm-frame, turn with it. A scene's own `[grasp]`,
-    /// and robust ranking off (`[planner.robust] samples = 0`), keep the scene's palm.
+    /// positioning σ, at least a camera pixel) and its best grasp may fail, it plans again
+    /// with the palm moved to that grasp's fingertips, and with the palm moved and turned
+    /// for the grasp the object affords best whatever the reach, and keeps the plan that
+    /// ranks highest, as an arm places a hand. The disturbances, palm-frame, turn with it.
+    /// A scene's own `[grasp]`, and robust ranking off (`[planner.robust] samples = 0`),
+    /// keep the scene's palm.
     #[default]
     Grasp,
 }

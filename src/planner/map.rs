@@ -15,7 +15,7 @@ use super::map_reference::plan_polygon_reference;
 use super::params::{FingerOrder, PlannerParams, PlannerParamsError};
 use super::quality::{GraspQuality, contact_distances, epsilon_l1};
 use super::regions::{GraspRegion, ShortSegment, grasp_regions};
-use super::robust::{AmongEquals, RobustQuality, RobustSampler, SampleCache};
+use super::robust::{RobustQuality, RobustSampler, SampleCache};
 use super::serde_util::ser_point;
 use super::triples::TripleTables;
 use crate::geometry::{Polygon, PolygonError};
@@ -637,11 +637,8 @@ pub fn plan_polygon_cached<H: GraspFeasibility + ?Sized>(
             for &i in best.iter() {
                 let g = &mut selected[i];
                 let contacts = g.contacts.map(|k| contact_points[k].contact);
-                let mut q = sampler.evaluate(polygon, &contacts, com, rho, alpha, hand, with_hand);
-                if params.robust.among_equals == AmongEquals::SeedScore {
-                    q.among_equals_key = g.score.unwrap_or(f64::NEG_INFINITY);
-                }
-                g.robust = Some(q);
+                let q = sampler.evaluate(polygon, &contacts, com, rho, alpha, hand, with_hand);
+                g.robust = Some(q.ordered_by(params.robust.among_equals, g.score));
             }
             // The chance to hold first, then the expected ε (or the seed's score) among equals.
             let key = |g: &Grasp| {

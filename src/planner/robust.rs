@@ -154,6 +154,16 @@ pub struct RobustQuality {
 }
 
 impl RobustQuality {
+    /// This quality with its second rank key set for `order`: the expected ε, or the
+    /// grasp's seed score `seed_score` (`None`, no focus: ranked last among equals).
+    pub fn ordered_by(mut self, order: AmongEquals, seed_score: Option<f64>) -> Self {
+        self.among_equals_key = match order {
+            AmongEquals::ExpectedEpsilon => self.expected_epsilon,
+            AmongEquals::SeedScore => seed_score.unwrap_or(f64::NEG_INFINITY),
+        };
+        self
+    }
+
     /// The planner's robust order, higher first: the chance to hold, then (among equals)
     /// the expected ε or the seed's score ([`AmongEquals`]).
     pub fn rank_key(&self) -> (f64, f64) {
