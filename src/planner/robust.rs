@@ -42,7 +42,7 @@ pub struct RobustParams {
     /// when the σ is positive.
     pub samples: usize,
     /// Positioning σ per finger and axis, metres; absent: the trial's per-finger σ
-    /// (`[errors] finger_sigma_mm`, at least a camera pixel: `trial::ranking_sigma_m`), which
+    /// (`[errors] finger_sigma_mm`, at least a camera pixel: `trial::camera_ranking`), which
     /// the trial fills in before planning.
     pub sigma_m: Option<f64>,
     /// How far past the planned contact depth a finger searches before it counts as a
@@ -62,7 +62,7 @@ pub struct RobustParams {
     #[serde(skip)]
     pub requirement: Option<HoldRequirement>,
     /// What orders grasps of equal chance to hold. Not a scene key: the trial chooses it
-    /// (`trial::ranking_sigma_m`).
+    /// (`trial::camera_ranking`).
     #[serde(skip)]
     pub among_equals: AmongEquals,
 }

@@ -40,10 +40,10 @@ pub use outcome::{
 };
 pub use perturbation::{RunConfig, TrialErrors, TrialSetup};
 pub use plan::{
-    CameraPlan, PipelineError, assign_fingers, evaluate_scene_grasp, feasibility_with_palm,
-    grasp_from_world_contacts, palm_facing, plan_from_camera, plan_true_polygon, plan_with_camera,
-    plan_with_camera_timed, predict_hold, predicted_epsilon, ranking_sigma_m, ranks_above,
-    render_scene, world_feasibility,
+    CameraPlan, PipelineError, assign_fingers, camera_ranking, evaluate_scene_grasp,
+    feasibility_with_palm, grasp_from_world_contacts, palm_facing, plan_from_camera,
+    plan_true_polygon, plan_with_camera, plan_with_camera_timed, predict_hold, predicted_epsilon,
+    ranks_above, render_scene, world_feasibility,
 };
 pub use protocol::{execute_grasp, hold_test, run_hold_test};
 pub use run::{GraspOrigin, LoopMode, TrialError, TrialNote, TrialResult, run_trial};

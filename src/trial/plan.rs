@@ -5,7 +5,9 @@ use crate::camera::CameraModel;
 use crate::geometry::Pose2;
 use crate::hand::HandFeasibility;
 use crate::model::{ContactSpec, GraspSpec, Model};
-use crate::planner::{Contact, GraspFeasibility, GraspMap, PlannerError, plan_polygon};
+use crate::planner::{
+    AmongEquals, Contact, GraspFeasibility, GraspMap, PlannerError, plan_polygon,
+};
 
 /// The hand's feasibility check for contacts given in world coordinates.
 pub fn world_feasibility(model: &Model) -> HandFeasibility {
@@ -162,7 +164,7 @@ pub fn plan_from_camera(model: &Model, seed: u64) -> Result<CameraPlan, Pipeline
 /// [`plan_from_camera`] through `camera` (a trial's camera, with its drawn calibration
 /// error) instead of the scene's, ranking robustly (when `[planner.robust]` asks) for
 /// the per-finger positioning σ `finger_sigma_m`, at least a camera pixel
-/// ([`ranking_sigma_m`]), unless the scene fixes its own.
+/// ([`camera_ranking`]), unless the scene fixes its own.
 pub fn plan_with_camera(
     model: &Model,
     camera: &CameraModel,
@@ -192,13 +194,9 @@ pub fn plan_with_camera_timed(
     };
     let mut params = model.planner.clone();
     if params.robust.sigma_m.is_none() {
-        let sigma_m = ranking_sigma_m(finger_sigma_m, camera);
+        let (sigma_m, among_equals) = camera_ranking(finger_sigma_m, camera);
         params.robust.sigma_m = Some(sigma_m);
-        // Ranking under the camera's pixel alone: the samples decide whether a grasp
-        // holds, the seed's score which of those that hold.
-        if sigma_m > finger_sigma_m {
-            params.robust.among_equals = crate::planner::AmongEquals::SeedScore;
-        }
+        params.robust.among_equals = among_equals;
     }
     params
         .robust
@@ -222,16 +220,24 @@ pub fn plan_with_camera_timed(
     ))
 }
 
-/// The σ the planner ranks a camera plan under: the fingers' positioning σ, but never
-/// less than one pixel of the camera. The planner plans on the outline the camera traced,
-/// which locates edges and vertices to about a pixel however well the fingers are placed.
-/// Without it (σ = 0) nothing asked whether the seed's best grasp covers the load or
-/// survives a pixel's shift: on the corpus's development halves it chose grasps
-/// `predict_hold` itself rejected (`ARCHITECTURE.md`, "Robust ranking"). When the pixel
-/// is the larger, grasps that hold equally are ordered by the seed's score
-/// ([`crate::planner::AmongEquals::SeedScore`]).
-pub fn ranking_sigma_m(finger_sigma_m: f64, camera: &CameraModel) -> f64 {
-    finger_sigma_m.max(camera.pixel_pitch_m())
+/// How the planner ranks a camera plan: the σ of its samples and the order among grasps
+/// of equal chance to hold.
+///
+/// The σ is the fingers' positioning σ, but never less than one pixel of the camera. The
+/// planner plans on the outline the camera traced, which locates edges and vertices to
+/// about a pixel however well the fingers are placed. Without it (σ = 0) nothing asked
+/// whether the seed's best grasp covers the load or survives a pixel's shift: on the
+/// corpus's development halves it chose grasps `predict_hold` itself rejected
+/// (`ARCHITECTURE.md`, "Robust ranking"). When the pixel is the larger, the samples stand
+/// for the camera alone: they decide whether a grasp holds, and the seed's score which of
+/// those that hold ([`AmongEquals::SeedScore`]); otherwise the expected ε does.
+pub fn camera_ranking(finger_sigma_m: f64, camera: &CameraModel) -> (f64, AmongEquals) {
+    let pixel_m = camera.pixel_pitch_m();
+    if pixel_m > finger_sigma_m {
+        (pixel_m, AmongEquals::SeedScore)
+    } else {
+        (finger_sigma_m, AmongEquals::ExpectedEpsilon)
+    }
 }
 
 /// Palm moves shorter than this are not planned again for: the map would barely change.
