@@ -132,7 +132,7 @@ const DOCS: &[(&str, &str)] = &[
     ("trial.squeeze", "The squeeze on the table before the lift."),
     (
         "trial.squeeze.force_n",
-        "Squeeze force per finger, N (unless [grasp] forces_n gives its own).",
+        "Squeeze force per finger on average, N: the fingers' forces total three times this, shared as the grasp's balance needs (unless [grasp] forces_n gives its own).",
     ),
     (
         "trial.squeeze.ramp_s",

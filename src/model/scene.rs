@@ -287,7 +287,8 @@ pub struct TrialParams {
     pub approach_speed_m_s: f64,
     /// Normal force at which a fingertip counts as touching, newtons.
     pub contact_force_n: f64,
-    /// Squeeze force per finger, newtons (unless the grasp gives its own).
+    /// Squeeze force per finger on average, newtons: the fingers' forces total
+    /// `FINGER_COUNT` times this (unless the grasp gives its own).
     pub squeeze_force_n: f64,
     /// Time over which the squeeze ramps up, seconds.
     pub squeeze_ramp_s: f64,

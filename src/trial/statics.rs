@@ -8,22 +8,29 @@ use crate::FINGER_COUNT;
 use crate::model::Model;
 
 /// The squeeze's normal forces for `contacts` about the believed centre of mass `com`:
-/// the frictionless balance when one exists, else the planner's grip-force distribution
-/// (see the hold module docs), scaled so that the largest is the scene's squeeze force.
+/// the most even internal squeeze (see [`squeeze_forces`]), scaled so that the fingers
+/// press with the scene's squeeze force each on average: Σ f = n · `[trial.squeeze]
+/// force_n`.
+///
+/// The total is what resists a load (ε · Σ f, the rule of the planner's ranking and of
+/// [`super::predict_hold`], which count n · force_n for every grasp). Scaling the largest
+/// force to the scene's instead left a grasp whose balance needs uneven forces, (1, 0.3,
+/// 0.6) say, with half the squeeze the planner ranked it by, and such grasps dropped
+/// where the planner expected them to hold (`ARCHITECTURE.md`, "The squeeze").
 pub fn squeeze_forces_for(
     model: &Model,
     contacts: &[PlannedContact; FINGER_COUNT],
     com: Point2<f64>,
 ) -> Vec<f64> {
-    squeeze_forces(
+    let shares = squeeze_forces(
         contacts,
         com,
         model.hand.model.fingertip_radius_m,
         model.object.friction,
-    )
-    .iter()
-    .map(|x| x * model.trial.squeeze_force_n)
-    .collect()
+    );
+    let total_n = model.trial.squeeze_force_n * FINGER_COUNT as f64;
+    let sum: f64 = shares.iter().sum();
+    shares.iter().map(|x| x / sum * total_n).collect()
 }
 
 /// The share of the contact friction (μ) the squeeze itself may use: the rest is left for
