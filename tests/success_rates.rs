@@ -138,7 +138,7 @@ fn at_the_suites_noise_closed_loop_beats_open_loop() {
             m
         })
         .collect();
-    let entries = common::run_both(&models, 1..81, None);
+    let entries = common::run_both(&models, 1..201, None);
     let s = summarise(&entries);
     let (open, closed) = (&s.modes[0], &s.modes[1]);
     let c = s.comparison.expect("both loops ran");
@@ -159,7 +159,12 @@ fn at_the_suites_noise_closed_loop_beats_open_loop() {
     // two-proportion z-test is reported beside it. Measured when written, 80 seeds per
     // scene: open 90.3 %, closed 93.8 %, +3.5 points, 45 seeds held only closed against 20
     // only open, McNemar p = 1.3e-3 (z-test p = 7.5e-3). With 40 seeds the same effect
-    // gave p = 0.03: the 80 seeds are the sample size the effect needs, not a tuning.
+    // gave p = 0.03: the 80 seeds were the sample size the effect needed, not a tuning.
+    // Session 16's squeeze (the forces total what the planner counted) lifted the open
+    // loop more than the closed one: 80 seeds gave open 95.4 %, closed 96.8 %, 13 seeds
+    // held only closed against 3, p = 0.0106, a test of power 0.35 at that effect (16
+    // discordant pairs in 960, 13 : 3). 200 seeds give it power 0.96 (about 40 discordant
+    // pairs); the seed count follows from that, the bar stays p < 0.01.
     assert!(
         c.mcnemar_p_one_sided < 0.01,
         "McNemar p = {:.3e} ({} vs {})",
