@@ -160,3 +160,43 @@ fn same_scene_and_seed_give_identical_results() {
     .unwrap();
     assert_eq!(a, b);
 }
+
+#[test]
+fn the_squeeze_totals_what_the_planner_counts_however_uneven_the_grasp() {
+    use grasplab::trial::{PlannedContact, squeeze_forces_for};
+    use nalgebra::{Point2, Vector2};
+    let model = common::scene_with("box", 0.1, BOX_FC, "");
+    let r_tip = model.hand.model.fingertip_radius_m;
+    let f = model.trial.squeeze_force_n;
+    let at = |x: f64, y: f64, nx: f64, ny: f64| {
+        let n = Vector2::new(nx, ny);
+        PlannedContact {
+            tip_at_contact: Point2::new(x, y) - n * r_tip,
+            normal: n,
+        }
+    };
+    // Two fingers on one face against a third: the balance needs the single finger to
+    // push as hard as the pair together, so the forces are uneven.
+    let uneven = [
+        at(-0.02, 0.0, 1.0, 0.0),
+        at(0.02, 0.01, -1.0, 0.0),
+        at(0.02, -0.01, -1.0, 0.0),
+    ];
+    let forces = squeeze_forces_for(&model, &uneven, Point2::origin());
+    let total: f64 = forces.iter().sum();
+    assert!((total - 3.0 * f).abs() < 1e-9, "{forces:?}");
+    assert!(
+        (forces[0] - (forces[1] + forces[2])).abs() < 1e-3 * f,
+        "unbalanced: {forces:?}"
+    );
+    assert!(forces[0] > 1.2 * f, "the single finger at {forces:?}");
+    // Three normals 120° apart: the even squeeze, every finger at the scene's force.
+    let even: [PlannedContact; 3] = std::array::from_fn(|i| {
+        let a = std::f64::consts::TAU * i as f64 / 3.0;
+        let (s, c) = a.sin_cos();
+        at(-0.02 * c, -0.02 * s, c, s)
+    });
+    for x in squeeze_forces_for(&model, &even, Point2::origin()) {
+        assert!((x - f).abs() < 1e-3 * f, "even grasp: {x}");
+    }
+}

@@ -14,9 +14,10 @@ use crate::model::Model;
 ///
 /// The total is what resists a load (ε · Σ f, the rule of the planner's ranking and of
 /// [`super::predict_hold`], which count n · force_n for every grasp). Scaling the largest
-/// force to the scene's instead left a grasp whose balance needs uneven forces, (1, 0.3,
-/// 0.6) say, with half the squeeze the planner ranked it by, and such grasps dropped
-/// where the planner expected them to hold (`ARCHITECTURE.md`, "The squeeze").
+/// force to the scene's instead left a grasp whose balance needs uneven forces, (1, 0.5,
+/// 0.5) say, with two thirds of the squeeze the planner ranked it by, and such grasps
+/// dropped where the planner expected them to hold (`ARCHITECTURE.md`, "The squeeze
+/// delivers the total the planner counted").
 pub fn squeeze_forces_for(
     model: &Model,
     contacts: &[PlannedContact; FINGER_COUNT],
