@@ -4,7 +4,7 @@
 //!
 //! `tests/data/suite_verdicts_sigma3.csv` holds the hold verdict of every (scene, seed,
 //! loop) of the suite (`scenes/*.toml`) at σ = 3 mm, seeds 1–40 of each scene, both loops,
-//! as recorded with `dt_s = 0.002`, `solver_iterations = 8`, `pgs_iterations = 4`. This test reruns the first
+//! as recorded with `dt_s = 0.002`, `solver_iterations = 8`, `pgs_iterations = 8`. This test reruns the first
 //! `GRASPLAB_AGREEMENT_SEEDS` seeds of each scene (10 by default, 240 trials; 40 for the
 //! full 960) and asserts:
 //! - the same held/not-held verdict on at least 98 % of the trials;
@@ -141,7 +141,7 @@ fn the_suite_keeps_its_recorded_verdicts() {
         rows.sort();
         let text = format!(
             "# The suite's hold verdicts at sigma = 3 mm, seeds 1-{seeds} of each scene, both loops \
-             (tests/verdict_agreement.rs).\n# Recorded with [trial] dt_s = 0.002, solver_iterations = 8, pgs_iterations = 4.\n\
+             (tests/verdict_agreement.rs).\n# Recorded with [trial] dt_s = 0.002, solver_iterations = 8, pgs_iterations = 8.\n\
              {HEADER}\n{}\n",
             rows.join("\n")
         );

@@ -95,7 +95,7 @@ const DOCS: &[(&str, &str)] = &[
     ),
     (
         "trial.pgs_iterations",
-        "rapier's projected Gauss–Seidel sweeps within each solver iteration (its num_internal_pgs_iterations): one lets a held grasp creep in the solver.",
+        "rapier's projected Gauss–Seidel sweeps within each solver iteration (its num_internal_pgs_iterations): fewer let a held grasp creep in the solver (one: 6 % of the corpus's verdicts wrong against a converged solver, four: 2 %, eight: 0.6 %).",
     ),
     (
         "trial.length_unit_m",

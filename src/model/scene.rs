@@ -128,7 +128,7 @@ impl Default for TrialSection {
             // solver (ARCHITECTURE "The grasp creeps in the solver"); measured on the
             // corpus's development half, four agree with a converged solver on 98 % of
             // verdicts (one: 94 %) at about 1.4x the cost, where 32 substeps cost 2.7x.
-            pgs_iterations: 4,
+            pgs_iterations: 8,
             length_unit_m: 0.01,
             contact_frequency_hz: 1000.0,
             contact_damping_ratio: 10.0,
