@@ -165,7 +165,8 @@ fn at_the_suites_noise_closed_loop_beats_open_loop() {
     // held only closed against 3, p = 0.0106, a test of power 0.35 at that effect (16
     // discordant pairs in 960, 13 : 3). 200 seeds give it power 0.96 (about 40 discordant
     // pairs); the seed count follows from that, the bar stays p < 0.01. Measured then:
-    // open 95.7 %, closed 97.1 %, 31 seeds only closed against 7, p = 5.8e-5.
+    // open 95.7 %, closed 97.1 %, 31 seeds only closed against 7, p = 5.8e-5. With eight
+    // Gauss–Seidel sweeps (session 17): open 95.9 %, closed 97.3 %, 30 / 6, p = 3.5e-5.
     assert!(
         c.mcnemar_p_one_sided < 0.01,
         "McNemar p = {:.3e} ({} vs {})",
