@@ -139,10 +139,16 @@ fn the_suite_keeps_its_recorded_verdicts() {
             })
             .collect();
         rows.sort();
+        // The settings the suite ran with, as its scenes give them (the first scene's;
+        // every suite scene takes the defaults).
+        let trial = &models[0].trial;
         let text = format!(
             "# The suite's hold verdicts at sigma = 3 mm, seeds 1-{seeds} of each scene, both loops \
-             (tests/verdict_agreement.rs).\n# Recorded with [trial] dt_s = 0.002, solver_iterations = 8, pgs_iterations = 8.\n\
+             (tests/verdict_agreement.rs).\n# Recorded with [trial] dt_s = {}, solver_iterations = {}, pgs_iterations = {}.\n\
              {HEADER}\n{}\n",
+            trial.dt_s,
+            trial.solver_iterations,
+            trial.pgs_iterations,
             rows.join("\n")
         );
         std::fs::write(reference_path(), text).unwrap();

@@ -124,10 +124,11 @@ impl Default for TrialSection {
         Self {
             dt_s: 0.002,
             solver_iterations: 8,
-            // Four Gauss–Seidel sweeps per substep: with one, held grasps crept in the
+            // Eight Gauss–Seidel sweeps per substep: with fewer, held grasps creep in the
             // solver (ARCHITECTURE "The grasp creeps in the solver"); measured on the
-            // corpus's development half, four agree with a converged solver on 98 % of
-            // verdicts (one: 94 %) at about 1.4x the cost, where 32 substeps cost 2.7x.
+            // corpus's development half, eight agree with a converged solver on 99.4 % of
+            // verdicts (four: 98.0 %, one: 94 %) at about 1.45x the cost of four, where
+            // 32 substeps cost 3.1x.
             pgs_iterations: 8,
             length_unit_m: 0.01,
             contact_frequency_hz: 1000.0,
