@@ -15,15 +15,20 @@
 //! ```
 //!
 //! which is linear in (δ, s) for a given contact state (stick / slide towards ±t /
-//! separated). [`respond`] finds the state by an active-set iteration: a contact pulled
-//! (normal force < 0) separates, a sticking one outside its cone slides towards the side
-//! its friction pushes, a sliding one whose slip reverses sticks again. The preloads need
-//! not balance: what the table held before the lift is part of the load.
+//! separated). [`QuasiStatic`] follows a load history in small increments and solves each
+//! increment exactly over the 4³ combinations of contact states. A combination is
+//! consistent when a sticking contact stays inside its cone, a sliding one slips the way
+//! its friction acts, a separated one does not reach the object and none pulls. The
+//! present state is kept while it stays consistent; otherwise the consistent combination
+//! that moves the contacts least is taken (an increment can have several solutions, and
+//! the others jump); none means no equilibrium: nothing holds the object. (An active-set
+//! iteration, changing every inconsistent contact at once and re-solving, overshoots and
+//! can cycle: `ARCHITECTURE.md`, "Each increment solved exactly".) The preloads need not
+//! balance: what the table held before the lift is part of the load.
 //!
-//! [`QuasiStatic`] follows a load history in increments and carries each fingertip's slip
-//! from one to the next (the springs re-anchor where a sliding tip stopped), so a sequence
-//! of disturbances can ratchet the object where each alone would not; [`respond`] applies
-//! one wrench to the squeezed state at once.
+//! Each fingertip's slip carries from one increment to the next (the springs re-anchor
+//! where a sliding tip stopped), so a sequence of disturbances can ratchet the object where
+//! each alone would not; [`respond`] applies one wrench to the squeezed state at once.
 //!
 //! What it answers: does the object stay within the drift tolerance under the protocol's
 //! wrenches, with the contacts the squeeze actually made (points, normals and forces as
@@ -81,8 +86,6 @@ pub struct Response {
     pub sliding: usize,
     /// Contacts that separated.
     pub separated: usize,
-    /// Whether the active-set iteration settled on a consistent contact state.
-    pub converged: bool,
 }
 
 impl Response {
@@ -92,7 +95,6 @@ impl Response {
             rotation_rad: f64::INFINITY,
             sliding,
             separated,
-            converged: true,
         }
     }
 
@@ -118,11 +120,31 @@ pub fn tip_stiffness(
     jjt.try_inverse().map(|m| m * joint_stiffness_nm_per_rad)
 }
 
-/// Largest iteration count of the active-set search: each pass changes at least one of
-/// three contacts' states, and a state cycle is cut here.
-const MAX_PASSES: usize = 12;
 /// Unknowns: δ (3) and one slip per contact.
 const N: usize = 3 + FINGER_COUNT;
+/// The contact states a pressing contact can take.
+const STATES: [State; 4] = [
+    State::Stick,
+    State::Slide(1),
+    State::Slide(-1),
+    State::Separated,
+];
+/// Every combination of [`STATES`] over the fingers.
+const COMBINATIONS: usize = STATES.len().pow(FINGER_COUNT as u32);
+/// Slack of the consistency tests (forces N, slips and gaps m): what rounding leaves of an
+/// exact zero, far below any force or length that matters.
+const FORCE_SLACK_N: f64 = 1e-9;
+const SLIP_SLACK_M: f64 = 1e-15;
+const LENGTH_SLACK_M: f64 = 1e-15;
+
+/// A consistent solution of one load increment.
+struct Solution {
+    /// The largest contact-point motion from the state before, metres.
+    moved_m: f64,
+    state: [State; FINGER_COUNT],
+    anchor: [f64; FINGER_COUNT],
+    delta: SVector<f64, N>,
+}
 
 /// The quasi-static state of a held object under a load history: its displacement, each
 /// contact's state and where each fingertip's spring is anchored along its tangent (the
@@ -165,86 +187,156 @@ impl<'a> QuasiStatic<'a> {
     }
 
     /// Applies the wrench (`force_n`, `torque_nm`) at the centre of mass, from the current
-    /// state, and returns the response. An unbounded response (nothing holds the object in
-    /// some direction) leaves the state as it was.
+    /// state, and returns the response. The increment from the last load is solved
+    /// exactly over the 4³ combinations of contact states: a combination is consistent
+    /// when its sticking contacts stay inside their cones, its sliding ones slip the way
+    /// their friction acts, its separated ones do not reach the object and none pulls.
+    /// An unbounded response (no combination balances the load) leaves the state as it
+    /// was.
     pub fn load(&mut self, force_n: Vector2<f64>, torque_nm: f64) -> Response {
-        let mut state = self.state;
-        let mut anchor = self.slip;
-        let mut last = Response::unbounded(0, 0);
-        for _ in 0..MAX_PASSES {
-            let counts = count(&state);
+        // The present state, if it stays consistent (an increment within one state is
+        // the continuation); otherwise, of the combinations consistent at the new load,
+        // the one that moves the contacts least from where they are: the incremental
+        // problem can have several solutions, and the others jump (one contact letting
+        // go, another sliding millimetres) where the grasp moves on smoothly.
+        let mut best: Option<Solution> = None;
+        for code in std::iter::once(None).chain((0..COMBINATIONS).map(Some)) {
+            let cand: [State; FINGER_COUNT] = match code {
+                None => self.state,
+                Some(code) => {
+                    let cand = std::array::from_fn(|i| {
+                        STATES[code / STATES.len().pow(i as u32) % STATES.len()]
+                    });
+                    if cand == self.state {
+                        continue;
+                    }
+                    cand
+                }
+            };
+            // A fingertip that did not press at the squeeze stays off.
+            if (0..FINGER_COUNT).any(|i| !self.contacts[i].presses() && cand[i] != State::Separated)
+            {
+                continue;
+            }
+            let mut anchor = self.slip;
+            for (i, (&now, &next)) in self.state.iter().zip(&cand).enumerate() {
+                // A fingertip touching again sticks where it rests (no tangential spring
+                // force), judged at the present displacement.
+                if now == State::Separated && next == State::Stick {
+                    anchor[i] = self.rest_slip(i, &self.delta);
+                }
+            }
             let Some(delta) = solve(
                 self.contacts,
-                &state,
+                &cand,
                 &anchor,
                 self.com,
                 self.mu,
                 force_n,
                 torque_nm,
             ) else {
-                return Response::unbounded(counts.0, counts.1);
+                continue;
             };
-            let mut next = state;
-            let slip = |i: usize| delta[3 + i];
-            for (i, c) in self.contacts.iter().enumerate() {
-                let (n, t) = (c.normal_into_object, c.tangent());
-                let f = force_after(c, self.com, &delta, slip(i));
-                let (fn_, ft) = (f.dot(&n), f.dot(&t));
-                next[i] = match state[i] {
-                    State::Separated => {
-                        // The fingertip's relaxed spring reaches past the surface again.
-                        let rest = c
-                            .stiffness_n_per_m
-                            .try_inverse()
-                            .map_or_else(Vector2::zeros, |k_inv| k_inv * c.force_on_object_n);
-                        let u = point_motion(c.point_in_world - self.com, &delta);
-                        if c.presses() && (rest - u).dot(&n) > 0.0 {
-                            // It sticks where its fingertip rests: no tangential spring
-                            // force.
-                            let k = c.stiffness_n_per_m;
-                            let ktt = t.dot(&(k * t));
-                            if ktt > 0.0 {
-                                anchor[i] = t.dot(&(c.force_on_object_n - k * u)) / ktt;
-                            }
-                            State::Stick
-                        } else {
-                            State::Separated
-                        }
-                    }
-                    _ if fn_ < 0.0 => State::Separated,
-                    State::Stick if ft.abs() > self.mu * fn_ => {
-                        State::Slide(if ft > 0.0 { 1 } else { -1 })
-                    }
-                    // Friction on the object points the way the fingertip slips relative to
-                    // it; a slip against the assumed side means the contact sticks.
-                    State::Slide(side) if (slip(i) - self.slip[i]) * f64::from(side) < 0.0 => {
-                        State::Stick
-                    }
-                    s => s,
-                };
+            if !self.consistent(&cand, &delta) {
+                continue;
             }
-            last = Response {
-                drift_m: Vector2::new(delta[0], delta[1]).norm(),
-                rotation_rad: delta[2].abs(),
-                sliding: counts.0,
-                separated: counts.1,
-                converged: next == state,
-            };
-            if next == state {
-                // Keep the state reached, with the slip the sliding contacts accumulated.
-                self.delta = delta;
-                for (i, s) in state.iter().enumerate() {
-                    if let State::Slide(_) = s {
-                        anchor[i] = slip(i);
-                    }
-                }
-                self.slip = anchor;
-                self.state = state;
-                return last;
+            if code.is_none() {
+                best = Some(Solution {
+                    moved_m: 0.0,
+                    state: cand,
+                    anchor,
+                    delta,
+                });
+                break;
             }
-            state = next;
+            let step = delta - self.delta;
+            let moved_m = self
+                .contacts
+                .iter()
+                .map(|c| point_motion(c.point_in_world - self.com, &step).norm())
+                .fold(0.0f64, f64::max);
+            if best.as_ref().is_none_or(|b| moved_m < b.moved_m) {
+                best = Some(Solution {
+                    moved_m,
+                    state: cand,
+                    anchor,
+                    delta,
+                });
+            }
         }
-        last
+        let Some(Solution {
+            state,
+            mut anchor,
+            delta,
+            ..
+        }) = best
+        else {
+            let counts = count(&self.state);
+            return Response::unbounded(counts.0, counts.1);
+        };
+        for (i, s) in state.iter().enumerate() {
+            if let State::Slide(_) = s {
+                anchor[i] = delta[3 + i];
+            }
+        }
+        self.delta = delta;
+        self.slip = anchor;
+        self.state = state;
+        let counts = count(&state);
+        Response {
+            drift_m: Vector2::new(delta[0], delta[1]).norm(),
+            rotation_rad: delta[2].abs(),
+            sliding: counts.0,
+            separated: counts.1,
+        }
+    }
+
+    /// Whether the solution `delta` of the contact states `cand` is consistent with them.
+    fn consistent(&self, cand: &[State; FINGER_COUNT], delta: &SVector<f64, N>) -> bool {
+        cand.iter().enumerate().all(|(i, s)| {
+            let c = &self.contacts[i];
+            let (n, t) = (c.normal_into_object, c.tangent());
+            let f = force_after(c, self.com, delta, delta[3 + i]);
+            let (fn_, ft) = (f.dot(&n), f.dot(&t));
+            match *s {
+                State::Stick => fn_ >= -FORCE_SLACK_N && ft.abs() <= self.mu * fn_ + FORCE_SLACK_N,
+                // Friction on the object points the way the fingertip slips relative to it.
+                State::Slide(side) => {
+                    fn_ >= -FORCE_SLACK_N
+                        && (delta[3 + i] - self.slip[i]) * f64::from(side) >= -SLIP_SLACK_M
+                }
+                // A free fingertip relaxes to its spring's rest: separated while that stays
+                // outside the object.
+                State::Separated => !c.presses() || self.rest_gap_m(i, delta) >= -LENGTH_SLACK_M,
+            }
+        })
+    }
+
+    /// The slip at which separated contact `i`'s fingertip, touching again at object
+    /// displacement `d`, carries no tangential spring force.
+    fn rest_slip(&self, i: usize, d: &SVector<f64, N>) -> f64 {
+        let c = &self.contacts[i];
+        let (k, t) = (c.stiffness_n_per_m, c.tangent());
+        let u = point_motion(c.point_in_world - self.com, d);
+        let ktt = t.dot(&(k * t));
+        if ktt > 0.0 {
+            t.dot(&(c.force_on_object_n - k * u)) / ktt
+        } else {
+            0.0
+        }
+    }
+
+    /// How far separated contact `i`'s fingertip, relaxed to its spring's rest (K⁻¹ f₀
+    /// from where it pressed), stays outside the object displaced by `d` (negative: it
+    /// would reach into it, and touches again).
+    fn rest_gap_m(&self, i: usize, d: &SVector<f64, N>) -> f64 {
+        let c = &self.contacts[i];
+        let rest = c
+            .stiffness_n_per_m
+            .try_inverse()
+            .map_or_else(Vector2::zeros, |k_inv| k_inv * c.force_on_object_n);
+        let u = point_motion(c.point_in_world - self.com, d);
+        -(rest - u).dot(&c.normal_into_object)
     }
 }
 
@@ -403,7 +495,6 @@ mod tests {
             Vector2::new(1.0, 0.0),
             0.0,
         );
-        assert!(r.converged);
         assert_eq!((r.sliding, r.separated), (0, 0));
         // Three isotropic springs in parallel: 1 N / 30 kN/m.
         assert!((r.drift_m - 1.0 / 3e4).abs() < 1e-9, "{r:?}");
@@ -483,6 +574,123 @@ mod tests {
         assert!(slid, "nothing slid under 10 N");
         q.load(Vector2::zeros(), 0.0);
         assert!(q.displacement().0.norm() > 1e-7, "{:?}", q.displacement());
+    }
+
+    /// A contact as the hand measured it at the squeeze: point (mm, about the centre of
+    /// mass), unit normal into the object, normal and tangential force (N), stiffness
+    /// entries (N/m: xx, xy, yy).
+    fn measured(r_mm: [f64; 2], n: [f64; 2], f_n: f64, f_t: f64, k: [f64; 3]) -> SqueezedContact {
+        let n = Vector2::new(n[0], n[1]).normalize();
+        let t = Vector2::new(-n.y, n.x);
+        SqueezedContact {
+            point_in_world: Point2::new(r_mm[0] * 1e-3, r_mm[1] * 1e-3),
+            normal_into_object: n,
+            force_on_object_n: n * f_n + t * f_t,
+            stiffness_n_per_m: Matrix2::new(k[0], k[1], k[1], k[2]),
+        }
+    }
+
+    /// The hold test's protocol (`trial::hold_model`): the lift, then 1 N in eight
+    /// directions from the palm's and ±0.01 N·m, each ramped up and down in eight
+    /// increments. The largest drift (m) and rotation (rad), or `None` if some load finds
+    /// no equilibrium.
+    fn replay(contacts: &[SqueezedContact; 3], palm_rad: f64) -> Option<(f64, f64)> {
+        let mut q = QuasiStatic::new(contacts, Point2::origin(), 17f64.to_radians().tan());
+        let mut worst = (0.0f64, 0.0f64);
+        let mut apply = |q: &mut QuasiStatic, f: Vector2<f64>, t: f64| {
+            let r = q.load(f, t);
+            worst = (worst.0.max(r.drift_m), worst.1.max(r.rotation_rad));
+            r.drift_m.is_finite()
+        };
+        if !apply(&mut q, Vector2::zeros(), 0.0) {
+            return None;
+        }
+        let loads = (0..8)
+            .map(|k| {
+                let a = palm_rad + f64::from(k) * std::f64::consts::FRAC_PI_4;
+                (Vector2::new(a.cos(), a.sin()), 0.0)
+            })
+            .chain([(Vector2::zeros(), 0.01), (Vector2::zeros(), -0.01)]);
+        for (f, t) in loads {
+            for k in (1..=8).chain((0..8).rev()) {
+                let s = f64::from(k) / 8.0;
+                if !apply(&mut q, f * s, t * s) {
+                    return None;
+                }
+            }
+        }
+        Some(worst)
+    }
+
+    /// Corpus seed 2's `holed_016` (development half, trial seed 1, open loop), as the
+    /// squeeze left it: two contacts on their cone edges. Unloading the fourth
+    /// disturbance, the increment admits two solutions: everything sticking again (the
+    /// object hardly moves) and one contact letting go while another slides 4.8 mm (the
+    /// object turns 6.5°). The physics held it within 0.22 mm and 0.87°; the solution that
+    /// moves the contacts least is the continuation.
+    #[test]
+    fn an_increment_with_two_solutions_takes_the_one_that_moves_least() {
+        let contacts = [
+            measured(
+                [-1.0255, -20.6629],
+                [-0.470917, 0.882178],
+                1.90921,
+                -0.583704,
+                [68087.25, -36126.05, 30808.34],
+            ),
+            measured(
+                [14.8010, 20.3454],
+                [-0.882176, -0.470920],
+                4.61804,
+                0.313001,
+                [21265.85, 25131.82, 50060.06],
+            ),
+            measured(
+                [-21.3119, 3.1311],
+                [0.882177, 0.470918],
+                3.91329,
+                -1.196412,
+                [69321.31, 14800.87, 11621.42],
+            ),
+        ];
+        let (drift_m, rotation_rad) = replay(&contacts, -2.530490).expect("held throughout");
+        assert!(
+            drift_m < 2e-3 && rotation_rad < 3f64.to_radians(),
+            "{drift_m} m, {rotation_rad} rad"
+        );
+    }
+
+    /// Corpus seed 2's `non_convex_002` (development half, trial seed 5, open loop): the
+    /// physics let it slip 11 mm and turn 25°. Under the first disturbance no combination of
+    /// contact states balances the load; an active-set iteration that gave up after a
+    /// dozen passes reported its last, inconsistent, state instead, 0.12 mm of drift, and
+    /// called the grasp held.
+    #[test]
+    fn no_equilibrium_is_not_reported_as_a_hold() {
+        let contacts = [
+            measured(
+                [7.9878, -5.2617],
+                [-0.956427, 0.291970],
+                2.65163,
+                0.224142,
+                [90549.53, 9263.14, 7432.55],
+            ),
+            measured(
+                [-5.5315, 5.7580],
+                [0.903054, -0.429528],
+                2.09811,
+                0.641457,
+                [28473.17, -33944.33, 57215.43],
+            ),
+            measured(
+                [-13.6668, -13.3663],
+                [0.811987, -0.583676],
+                0.903939,
+                -0.009317,
+                [43440.31, 58426.20, 100279.35],
+            ),
+        ];
+        assert_eq!(replay(&contacts, -1.663490), None);
     }
 
     #[test]
