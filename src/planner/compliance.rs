@@ -131,10 +131,12 @@ const STATES: [State; 4] = [
 ];
 /// Every combination of [`STATES`] over the fingers.
 const COMBINATIONS: usize = STATES.len().pow(FINGER_COUNT as u32);
-/// Slack of the consistency tests (forces N, slips and gaps m): what rounding leaves of an
-/// exact zero, far below any force or length that matters.
+/// Slack of the consistency tests on forces: what rounding leaves of an exact zero, far
+/// below any force that matters.
 const FORCE_SLACK_N: f64 = 1e-9;
+/// The same for a slip's direction.
 const SLIP_SLACK_M: f64 = 1e-15;
+/// The same for a separated fingertip's gap.
 const LENGTH_SLACK_M: f64 = 1e-15;
 
 /// A consistent solution of one load increment.
